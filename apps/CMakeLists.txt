@@ -1,0 +1,1 @@
+# the ir2l command line: thin mains over library code

@@ -1,0 +1,273 @@
+// Benchmarks of kernels/: every fast kernel beside its plain twin, the measured FP32 FMA peak, and
+// the three workloads of kernels/workloads.h with fast/plain ratios and % of the measured peak.
+//
+//   bench_kernels [google-benchmark flags] [--no_report] [--report_only] [--report_repeats=N]
+//
+// Counters: GFLOPs = flop rate (k/M/G suffixes by Google Benchmark), pct_peak = share of the FMA
+// peak measured at start-up with the same thread count (OMP_NUM_THREADS, default all cores).
+#include <benchmark/benchmark.h>
+#include <omp.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "common/aligned.h"
+#include "common/philox.h"
+#include "kernels/dense.h"
+#include "kernels/gaussian_head.h"
+#include "kernels/mlp.h"
+#include "kernels/optim.h"
+#include "kernels/peak.h"
+#include "kernels/ppo_loss.h"
+#include "kernels/simd.h"
+#include "kernels/tower.h"
+#include "kernels/workloads.h"
+
+namespace k = ir2l::kernels;
+
+namespace {
+
+double g_peak = 0;  // GFLOP/s at omp_get_max_threads()
+
+ir2l::AlignedVector<float> rand_vec(std::size_t n, std::uint32_t id, float lo = -1, float hi = 1) {
+  ir2l::CounterRng rng(7, id, 0, ir2l::kStreamActions);
+  ir2l::AlignedVector<float> v(n);
+  for (auto& x : v) x = rng.uniform(lo, hi);
+  return v;
+}
+
+// times the loop itself so that a % of peak can be reported
+template <class F>
+void timed_loop(benchmark::State& st, double flops_per_iter, F&& f) {
+  double sec = 0;
+  for (auto _ : st) {
+    const auto t0 = std::chrono::steady_clock::now();
+    f();
+    sec += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  const double it = static_cast<double>(st.iterations());
+  st.counters["GFLOPs"] = benchmark::Counter(flops_per_iter, benchmark::Counter::kIsIterationInvariantRate);
+  if (flops_per_iter > 0 && sec > 0 && g_peak > 0)
+    st.counters["pct_peak"] = 100.0 * flops_per_iter * it / sec / 1e9 / g_peak;
+}
+
+// ---- FMA peak ---------------------------------------------------------------------------------
+void BM_FmaPeak(benchmark::State& st) {
+  const int t = static_cast<int>(st.range(0));
+  k::PeakResult p;
+  for (auto _ : st) p = k::measure_fma_peak(t, 0.1, 3);
+  st.counters["GFLOPs_measured"] = p.gflops;
+  st.counters["GFLOPs_per_thread"] = p.gflops_per_thread;
+}
+BENCHMARK(BM_FmaPeak)->Arg(1)->Arg(2)->Iterations(1)->Unit(benchmark::kMillisecond);
+
+// ---- dense forward -------------------------------------------------------------------------------
+template <bool kPlain>
+void BM_DenseForward(benchmark::State& st) {
+  const int D = static_cast<int>(st.range(0)), H = static_cast<int>(st.range(1)), N = static_cast<int>(st.range(2));
+  auto W = rand_vec(static_cast<std::size_t>(H) * D, 1, -0.05f, 0.05f);
+  auto b = rand_vec(static_cast<std::size_t>(H), 2);
+  auto X = rand_vec(static_cast<std::size_t>(D) * N, 3);
+  ir2l::AlignedVector<float> Y(static_cast<std::size_t>(H) * N);
+  const k::DenseShape s{D, H, N};
+  timed_loop(st, 2.0 * D * H * N, [&] {
+    if (kPlain) k::dense_forward_plain(W.data(), b.data(), s, X.data(), N, Y.data(), N, k::Activation::kTanh);
+    else k::dense_forward(W.data(), b.data(), s, X.data(), N, Y.data(), N, k::Activation::kTanh);
+    benchmark::DoNotOptimize(Y.data());
+  });
+}
+void dense_args(benchmark::internal::Benchmark* b) {
+  for (int D : {94, 512})
+    for (int N : {256, 1024, 4096, 8192}) b->Args({D, 512, N});
+  b->ArgNames({"in", "out", "batch"})->Unit(benchmark::kMicrosecond);
+}
+BENCHMARK(BM_DenseForward<false>)->Name("DenseForwardTanh/fast")->Apply(dense_args);
+BENCHMARK(BM_DenseForward<true>)->Name("DenseForwardTanh/plain")->Apply(dense_args);
+
+// ---- dense backward ------------------------------------------------------------------------------
+template <bool kPlain>
+void BM_DenseBackward(benchmark::State& st) {
+  const int D = static_cast<int>(st.range(0)), H = 512, N = static_cast<int>(st.range(1));
+  auto W = rand_vec(static_cast<std::size_t>(H) * D, 1, -0.05f, 0.05f);
+  auto X = rand_vec(static_cast<std::size_t>(D) * N, 3);
+  auto Y = rand_vec(static_cast<std::size_t>(H) * N, 4);
+  auto G = rand_vec(static_cast<std::size_t>(H) * N, 5);
+  ir2l::AlignedVector<float> dY = G, dW(W.size()), db(static_cast<std::size_t>(H)), dX(X.size());
+  const k::DenseShape s{D, H, N};
+  const k::DenseGrads g{dW.data(), db.data(), dX.data(), N, false};
+  timed_loop(st, 4.0 * D * H * N, [&] {
+    if (kPlain) k::dense_backward_plain(W.data(), s, X.data(), N, Y.data(), N, dY.data(), N, k::Activation::kTanh, g);
+    else k::dense_backward(W.data(), s, X.data(), N, Y.data(), N, dY.data(), N, k::Activation::kTanh, g);
+    benchmark::DoNotOptimize(dW.data());
+  });
+}
+BENCHMARK(BM_DenseBackward<false>)->Name("DenseBackwardTanh/fast")->Args({512, 4096})->Args({94, 4096})
+    ->ArgNames({"in", "batch"})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_DenseBackward<true>)->Name("DenseBackwardTanh/plain")->Args({512, 4096})->Args({94, 4096})
+    ->ArgNames({"in", "batch"})->Unit(benchmark::kMicrosecond);
+
+// ---- tower inference -----------------------------------------------------------------------------
+template <bool kPlain>
+void BM_TowerInfer(benchmark::State& st) {
+  const int N = static_cast<int>(st.range(0));
+  k::Mlp net({94, 512, 512, 512, 3}, k::Activation::kTanh, k::Activation::kTanh);
+  net.init(1, 1);
+  auto X = rand_vec(static_cast<std::size_t>(94) * N, 3);
+  ir2l::AlignedVector<float> Y(static_cast<std::size_t>(3) * N);
+  timed_loop(st, net.flops_per_sample() * N, [&] {
+    if (kPlain) k::tower_infer_plain(net, X.data(), N, N, Y.data(), N);
+    else k::tower_infer(net, X.data(), N, N, Y.data(), N);
+    benchmark::DoNotOptimize(Y.data());
+  });
+  st.counters["samples_per_s"] = benchmark::Counter(N, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_TowerInfer<false>)->Name("TowerInfer94x3x512x3/fast")->Arg(1024)->Arg(4096)->ArgName("batch")
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_TowerInfer<true>)->Name("TowerInfer94x3x512x3/plain")->Arg(1024)->Arg(4096)->ArgName("batch")
+    ->Unit(benchmark::kMicrosecond);
+
+// ---- Adam, clip, PPO loss ------------------------------------------------------------------------
+template <bool kPlain>
+void BM_Adam(benchmark::State& st) {
+  const std::size_t n = static_cast<std::size_t>(st.range(0));
+  auto p = rand_vec(n, 1), g = rand_vec(n, 2);
+  ir2l::AlignedVector<float> m(n, 0.0f), v(n, 0.0f);
+  std::int64_t t = 0;
+  for (auto _ : st) {
+    if (kPlain) k::adam_step_plain(k::AdamConfig{}, ++t, p.data(), g.data(), m.data(), v.data(), n);
+    else k::adam_step(k::AdamConfig{}, ++t, p.data(), g.data(), m.data(), v.data(), n);
+    benchmark::DoNotOptimize(p.data());
+  }
+  st.counters["params_per_s"] = benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_Adam<false>)->Name("Adam/fast")->Arg(575000)->ArgName("params")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Adam<true>)->Name("Adam/plain")->Arg(575000)->ArgName("params")->Unit(benchmark::kMicrosecond);
+
+template <bool kPlain>
+void BM_ClipGradNorm(benchmark::State& st) {
+  const std::size_t n = static_cast<std::size_t>(st.range(0));
+  auto g = rand_vec(n, 1, -1e-4f, 1e-4f);  // below the max norm: no scaling, pure reduction
+  const k::Buffer b[1] = {{g.data(), n}};
+  for (auto _ : st) benchmark::DoNotOptimize(kPlain ? k::clip_grad_norm_plain(b, 1e9f) : k::clip_grad_norm(b, 1e9f));
+}
+BENCHMARK(BM_ClipGradNorm<false>)->Name("ClipGradNorm/fast")->Arg(575000)->ArgName("params")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ClipGradNorm<true>)->Name("ClipGradNorm/plain")->Arg(575000)->ArgName("params")->Unit(benchmark::kMicrosecond);
+
+template <bool kPlain>
+void BM_PpoLoss(benchmark::State& st) {
+  const int B = static_cast<int>(st.range(0));
+  const std::size_t n = static_cast<std::size_t>(B);
+  auto lpn = rand_vec(n, 1, -3, -2), lpo = rand_vec(n, 2, -3, -2), adv = rand_vec(n, 3), v = rand_vec(n, 4),
+       vo = rand_vec(n, 5), r = rand_vec(n, 6);
+  ir2l::AlignedVector<float> dl(n), dv(n);
+  k::PpoInputs in{B, lpn.data(), lpo.data(), adv.data(), v.data(), vo.data(), r.data(), 1.0f};
+  for (auto _ : st) {
+    const k::PpoLoss L = kPlain ? k::ppo_loss_plain(k::PpoConfig{}, in, dl.data(), dv.data())
+                                : k::ppo_loss(k::PpoConfig{}, in, dl.data(), dv.data());
+    benchmark::DoNotOptimize(L.total);
+  }
+  st.counters["samples_per_s"] = benchmark::Counter(B, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_PpoLoss<false>)->Name("PpoLoss/fast")->Arg(216000)->ArgName("batch")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_PpoLoss<true>)->Name("PpoLoss/plain")->Arg(216000)->ArgName("batch")->Unit(benchmark::kMicrosecond);
+
+// ---- workloads -----------------------------------------------------------------------------------
+void BM_WorkloadDense(benchmark::State& st) {
+  k::DenseWorkload w(512, 512, 4096);
+  timed_loop(st, w.flops(), [&] { st.range(0) ? w.run_plain() : w.run_fast(); });
+}
+BENCHMARK(BM_WorkloadDense)->Name("Workload/a_dense512x512_tanh_b4096")->Arg(0)->Arg(1)->ArgName("plain")
+    ->Unit(benchmark::kMillisecond);
+void BM_WorkloadInference(benchmark::State& st) {
+  k::InferenceWorkload w(4096);
+  timed_loop(st, w.flops(), [&] { st.range(0) ? w.run_plain() : w.run_fast(); });
+  st.counters["samples_per_s"] = benchmark::Counter(w.batch(), benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_WorkloadInference)->Name("Workload/b_inference_4towers_b4096")->Arg(0)->Arg(1)->ArgName("plain")
+    ->Unit(benchmark::kMillisecond);
+void BM_WorkloadPpo(benchmark::State& st) {
+  k::PpoUpdateWorkload w(4096);
+  timed_loop(st, w.flops(), [&] { st.range(0) ? w.run_plain() : w.run_fast(); });
+  st.counters["sample_epochs_per_s"] = benchmark::Counter(w.batch(), benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_WorkloadPpo)->Name("Workload/c_ppo_update_instinct_b4096")->Arg(0)->Arg(1)->ArgName("plain")
+    ->Unit(benchmark::kMillisecond);
+
+// ---- the report: each workload fast and plain in the same run, medians, ratios, % of peak ---------
+void report(int repeats) {
+  const int threads = 2;
+  omp_set_num_threads(threads);
+  const k::PeakResult p1 = k::measure_fma_peak(1), p2 = k::measure_fma_peak(threads);
+  std::printf("\n==== kernels workload report (isa %s, %d threads, medians of %d runs) ====\n", k::simd::kIsa, threads,
+              repeats);
+  std::printf("measured FP32 FMA peak: 1 thread %.1f GFLOP/s, %d threads %.1f GFLOP/s\n", p1.gflops, threads,
+              p2.gflops);
+  struct Row {
+    const char* name;
+    double flops, items;
+    const char* unit;
+    double target;
+    const char* target_unit;
+  };
+  auto line = [&](const Row& r, const k::Timing& f, const k::Timing& pl, double target_value) {
+    const double gf = r.flops / f.median_s / 1e9, gp = r.flops / pl.median_s / 1e9;
+    std::printf("%-34s fast %9.3f ms %7.1f GFLOP/s (%5.1f%% of peak) %10.0f %s | plain %9.3f ms %7.1f GFLOP/s "
+                "%10.0f %s | fast/plain %.2fx | target %s: %s\n",
+                r.name, f.median_s * 1e3, gf, 100 * gf / p2.gflops, r.items / f.median_s, r.unit, pl.median_s * 1e3,
+                gp, r.items / pl.median_s, r.unit, pl.median_s / f.median_s, r.target_unit,
+                target_value >= r.target ? "met" : "NOT met");
+  };
+  {
+    k::DenseWorkload w(512, 512, 4096);
+    const auto f = k::time_median([&] { w.run_fast(); }, repeats), pl = k::time_median([&] { w.run_plain(); }, repeats);
+    const Row r{"(a) dense 512x512 tanh b4096", w.flops(), static_cast<double>(w.batch()), "samples/s", 60, ">=60% peak"};
+    line(r, f, pl, 100 * w.flops() / f.median_s / 1e9 / p2.gflops);
+    std::printf("    max |fast - plain| = %.2e\n", w.max_abs_diff());
+  }
+  {
+    k::InferenceWorkload w(4096);
+    const auto f = k::time_median([&] { w.run_fast(); }, repeats), pl = k::time_median([&] { w.run_plain(); }, repeats);
+    const Row r{"(b) inference 4 towers b4096", w.flops(), static_cast<double>(w.batch()), "samples/s", 60000,
+                ">=60000 samples/s"};
+    line(r, f, pl, w.batch() / f.median_s);
+    std::printf("    max |fast - plain| = %.2e\n", w.max_abs_diff());
+  }
+  {
+    k::PpoUpdateWorkload w(4096);
+    const auto f = k::time_median([&] { w.run_fast(); }, repeats), pl = k::time_median([&] { w.run_plain(); }, repeats);
+    const Row r{"(c) PPO update instinct b4096", w.flops(), static_cast<double>(w.batch()), "sample-epochs/s", 30000,
+                ">=30000 sample-epochs/s"};
+    line(r, f, pl, w.batch() / f.median_s);
+    std::printf("    last loss fast %.6f plain %.6f\n", w.last_loss_fast(), w.last_loss_plain());
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  bool do_report = true, only_report = false;
+  int repeats = 9;
+  std::vector<char*> rest;
+  for (int i = 0; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--no_report") == 0) do_report = false;
+    else if (std::strcmp(argv[i], "--report_only") == 0) only_report = true;
+    else if (std::strncmp(argv[i], "--report_repeats=", 17) == 0) repeats = std::max(1, std::atoi(argv[i] + 17));
+    else rest.push_back(argv[i]);
+  }
+  if (!only_report) {
+    int n = static_cast<int>(rest.size());
+    benchmark::Initialize(&n, rest.data());
+    if (benchmark::ReportUnrecognizedArguments(n, rest.data())) return 1;
+    g_peak = k::measure_fma_peak(omp_get_max_threads()).gflops;
+    std::printf("measured FMA peak at %d threads: %.1f GFLOP/s (pct_peak is relative to it)\n", omp_get_max_threads(),
+                g_peak);
+    benchmark::RunSpecifiedBenchmarks();
+    benchmark::Shutdown();
+  }
+  if (do_report || only_report) report(repeats);
+  return 0;
+}

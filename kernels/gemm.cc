@@ -1,0 +1,206 @@
+// Fast GEMM: packing, micro-kernel, task grid. See gemm.h for the contract.
+#include "kernels/gemm.h"
+
+#include <omp.h>
+
+#include <algorithm>
+
+#include "common/aligned.h"
+#include "kernels/check.h"
+#include "kernels/simd.h"
+#include "kernels/simd_tanh.h"
+
+namespace ir2l::kernels {
+namespace {
+
+using namespace simd;
+
+#if defined(IR2L_KERNELS_AVX512)
+constexpr int kMR = 12, kNV = 2;
+#elif defined(IR2L_KERNELS_AVX2)
+constexpr int kMR = 6, kNV = 2;
+#else
+constexpr int kMR = 4, kNV = 4;
+#endif
+constexpr int kNR = kNV * kVW;          // columns per micro-panel
+constexpr int kKC = 256;                // K block
+constexpr int kPanelsPerTile = std::max(1, 128 / kNR);
+constexpr int kNC = kPanelsPerTile * kNR;  // columns per task tile
+
+// ap[k][r] = op(A)[m0 + r][k0 + k], zero rows past `rows`
+void pack_a(const GemmArgs& g, int m0, int rows, int k0, int kc, float* ap) {
+  if (!g.trans_a) {
+    for (int r = 0; r < kMR; ++r) {
+      if (r < rows) {
+        const float* src = g.A + static_cast<long>(m0 + r) * g.lda + k0;
+        for (int k = 0; k < kc; ++k) ap[k * kMR + r] = src[k];
+      } else {
+        for (int k = 0; k < kc; ++k) ap[k * kMR + r] = 0.0f;
+      }
+    }
+  } else {
+    for (int k = 0; k < kc; ++k) {
+      const float* src = g.A + static_cast<long>(k0 + k) * g.lda + m0;
+      for (int r = 0; r < kMR; ++r) ap[k * kMR + r] = r < rows ? src[r] : 0.0f;
+    }
+  }
+}
+
+// bp[p][k][c] = op(B)[k0 + k][n0 + p*NR + c], zero columns past `cols`
+void pack_b(const GemmArgs& g, int k0, int kc, int n0, int cols, float* bp) {
+  const int panels = (cols + kNR - 1) / kNR;
+  for (int p = 0; p < panels; ++p) {
+    float* dst = bp + static_cast<long>(p) * kc * kNR;
+    const int c0 = p * kNR;
+    const int nc = std::min(kNR, cols - c0);
+    if (!g.trans_b) {
+      for (int k = 0; k < kc; ++k) {
+        const float* src = g.B + static_cast<long>(k0 + k) * g.ldb + n0 + c0;
+        float* d = dst + k * kNR;
+        if (nc == kNR) {
+          for (int c = 0; c < kNR; ++c) d[c] = src[c];
+        } else {
+          for (int c = 0; c < kNR; ++c) d[c] = c < nc ? src[c] : 0.0f;
+        }
+      }
+    } else {
+      for (int c = 0; c < kNR; ++c) {
+        if (c < nc) {
+          const float* src = g.B + static_cast<long>(n0 + c0 + c) * g.ldb + k0;
+          for (int k = 0; k < kc; ++k) dst[k * kNR + c] = src[k];
+        } else {
+          for (int k = 0; k < kc; ++k) dst[k * kNR + c] = 0.0f;
+        }
+      }
+    }
+  }
+}
+
+// C block [rows][cols] (rows <= MR, cols <= NR) from packed ap [kc][MR], bp [kc][NR]
+inline void micro_kernel(int kc, const float* __restrict ap, const float* __restrict bp,
+                         float* __restrict c, int ldc, int rows, int cols,
+                         const float* bias, bool first, bool last, Activation act) {
+  V acc[kMR][kNV];
+  if (first) {
+#pragma GCC unroll 16
+    for (int r = 0; r < kMR; ++r) {
+      const V b0 = (bias != nullptr && r < rows) ? vset1(bias[r]) : vzero();
+#pragma GCC unroll 8
+      for (int v = 0; v < kNV; ++v) acc[r][v] = b0;
+    }
+  } else {
+#pragma GCC unroll 16
+    for (int r = 0; r < kMR; ++r)
+#pragma GCC unroll 8
+      for (int v = 0; v < kNV; ++v)
+        acc[r][v] = r < rows ? vload_n(c + static_cast<long>(r) * ldc + v * kVW, cols - v * kVW) : vzero();
+  }
+  for (int k = 0; k < kc; ++k) {
+    V b[kNV];
+#pragma GCC unroll 8
+    for (int v = 0; v < kNV; ++v) b[v] = vload(bp + k * kNR + v * kVW);
+#pragma GCC unroll 16
+    for (int r = 0; r < kMR; ++r) {
+      const V a = vset1(ap[k * kMR + r]);
+#pragma GCC unroll 8
+      for (int v = 0; v < kNV; ++v) acc[r][v] = vfma(a, b[v], acc[r][v]);
+    }
+  }
+  if (last && act == Activation::kTanh) {
+#pragma GCC unroll 16
+    for (int r = 0; r < kMR; ++r)
+#pragma GCC unroll 8
+      for (int v = 0; v < kNV; ++v) acc[r][v] = vtanh(acc[r][v]);
+  }
+  if (cols == kNR) {
+#pragma GCC unroll 16
+    for (int r = 0; r < kMR; ++r)
+      if (r < rows)
+#pragma GCC unroll 8
+        for (int v = 0; v < kNV; ++v) vstore(c + static_cast<long>(r) * ldc + v * kVW, acc[r][v]);
+  } else {
+    for (int r = 0; r < kMR; ++r)
+      if (r < rows)
+        for (int v = 0; v < kNV; ++v)
+          vstore_n(c + static_cast<long>(r) * ldc + v * kVW, acc[r][v], cols - v * kVW);
+  }
+}
+
+struct Scratch {
+  AlignedVector<float> a, b;
+};
+
+Scratch& scratch() {
+  thread_local Scratch s;
+  return s;
+}
+
+// one task: rows [m0, m1) x columns [n0, n0 + cols)
+void run_task(const GemmArgs& g, int m0, int m1, int n0, int cols) {
+  Scratch& s = scratch();
+  const int kc_max = std::min(kKC, g.K);
+  const std::size_t need_b = static_cast<std::size_t>(kc_max) * kNC;
+  const std::size_t need_a = static_cast<std::size_t>(kc_max) * kMR;
+  if (s.b.size() < need_b) s.b.resize(need_b);
+  if (s.a.size() < need_a) s.a.resize(need_a);
+  const int panels = (cols + kNR - 1) / kNR;
+  for (int k0 = 0; k0 < g.K; k0 += kKC) {
+    const int kc = std::min(kKC, g.K - k0);
+    const bool first = k0 == 0 && !g.accumulate;
+    const bool last = k0 + kc == g.K;
+    pack_b(g, k0, kc, n0, cols, s.b.data());
+    for (int m = m0; m < m1; m += kMR) {
+      const int rows = std::min(kMR, m1 - m);
+      pack_a(g, m, rows, k0, kc, s.a.data());
+      const float* bias = (first && g.bias != nullptr) ? g.bias + m : nullptr;
+      for (int p = 0; p < panels; ++p) {
+        const int pc = std::min(kNR, cols - p * kNR);
+        micro_kernel(kc, s.a.data(), s.b.data() + static_cast<long>(p) * kc * kNR,
+                     g.C + static_cast<long>(m) * g.ldc + n0 + p * kNR, g.ldc, rows, pc, bias,
+                     first, last, g.act);
+      }
+    }
+  }
+}
+
+}  // namespace
+
+void check_gemm(const GemmArgs& g, const char* fn) {
+  require_positive(g.M, fn, "M (output rows)");
+  require_positive(g.N, fn, "N (output columns)");
+  require_positive(g.K, fn, "K (inner dimension)");
+  if (!g.trans_a) require_matrix(g.A, g.M, g.K, g.lda, fn, "A");
+  else require_matrix(g.A, g.K, g.M, g.lda, fn, "A (transposed)");
+  if (!g.trans_b) require_matrix(g.B, g.K, g.N, g.ldb, fn, "B");
+  else require_matrix(g.B, g.N, g.K, g.ldb, fn, "B (transposed)");
+  require_matrix(g.C, g.M, g.N, g.ldc, fn, "C");
+  require(!(g.accumulate && g.bias != nullptr), fn, "bias must be null when accumulating");
+}
+
+void gemm(const GemmArgs& g, bool parallel) {
+  check_gemm(g, "gemm");
+  const int n_tiles = (g.N + kNC - 1) / kNC;
+  const int n_mblocks = (g.M + kMR - 1) / kMR;
+  // the task grid only balances load; results do not depend on it
+  const int threads = parallel ? omp_get_max_threads() : 1;
+  const int want = threads > 1 ? 4 * threads : 1;
+  const int row_chunks = std::clamp((want + n_tiles - 1) / n_tiles, 1, n_mblocks);
+  const int mblocks_per_chunk = (n_mblocks + row_chunks - 1) / row_chunks;
+  const int rows_per_chunk = mblocks_per_chunk * kMR;
+  const int n_chunks = (g.M + rows_per_chunk - 1) / rows_per_chunk;
+  const int tasks = n_tiles * n_chunks;
+  auto task = [&](int t) {
+    const int tile = t % n_tiles, chunk = t / n_tiles;
+    const int n0 = tile * kNC;
+    const int m0 = chunk * rows_per_chunk;
+    run_task(g, m0, std::min(g.M, m0 + rows_per_chunk), n0, std::min(kNC, g.N - n0));
+  };
+  if (parallel && threads > 1 && tasks > 1) {
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int t = 0; t < tasks; ++t) task(t);
+  } else {
+    for (int t = 0; t < tasks; ++t) task(t);
+  }
+}
+
+}  // namespace ir2l::kernels

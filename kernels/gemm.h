@@ -1,0 +1,41 @@
+// The one matrix-multiply engine behind the dense layers (forward, dW, dX), and its plain twin.
+//
+//   C[M][Nc] (=, or += when accumulate) op(A)[M][K] · op(B)[K][Nc]  (+ bias[M] per row), then act.
+//   op(A) = A stored row-major [M][K] (lda >= K), or with trans_a A stored [K][M] (lda >= M).
+//   op(B) = B stored row-major [K][Nc] (ldb >= Nc), or with trans_b B stored [Nc][K] (ldb >= K).
+//   C is row-major with ldc >= Nc. bias may be null; with accumulate it must be null.
+//
+// Fast path (gemm): packed panels, a register-blocked micro-kernel (AVX-512: 12 rows x 32 columns,
+// 24 zmm accumulators; AVX2: 6 x 16; scalar: 4 x 4), cache blocking over K (KC = 256) and over the
+// columns (tiles of 128), bias and activation fused into the micro-kernel's last K block. Every
+// element of C is produced by exactly one task with the same K order whatever the thread count, so
+// the result is bit-identical for any number of threads. `parallel` = false runs in the calling
+// thread (used inside an enclosing parallel region).
+// Plain twin (gemm_plain): Eigen products on mapped matrices, then std::tanh.
+#pragma once
+
+#include "kernels/activation.h"
+
+namespace ir2l::kernels {
+
+struct GemmArgs {
+  bool trans_a = false, trans_b = false;
+  int M = 0, N = 0, K = 0;
+  const float* A = nullptr;
+  int lda = 0;
+  const float* B = nullptr;
+  int ldb = 0;
+  float* C = nullptr;
+  int ldc = 0;
+  const float* bias = nullptr;
+  Activation act = Activation::kIdentity;
+  bool accumulate = false;
+};
+
+void gemm(const GemmArgs& g, bool parallel = true);
+void gemm_plain(const GemmArgs& g);
+
+// checks shapes and pointers; throws std::invalid_argument naming `fn` and the argument
+void check_gemm(const GemmArgs& g, const char* fn);
+
+}  // namespace ir2l::kernels

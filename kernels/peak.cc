@@ -1,0 +1,75 @@
+#include "kernels/peak.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <vector>
+
+#include "kernels/check.h"
+#include "kernels/simd.h"
+
+namespace ir2l::kernels {
+namespace {
+
+using namespace simd;
+constexpr int kChains = 12;
+
+// iters x kChains x kVW FMAs; returns a value that depends on every chain
+__attribute__((noipa)) float fma_chains(long iters, float seed) {
+  V acc[kChains];
+  for (int c = 0; c < kChains; ++c) acc[c] = vset1(seed + 0.001f * static_cast<float>(c));
+  const V m = vset1(0.999999f), a = vset1(1e-6f);
+  for (long i = 0; i < iters; ++i) {
+#pragma GCC unroll 12
+    for (int c = 0; c < kChains; ++c) acc[c] = vfma(acc[c], m, a);
+  }
+  V s = acc[0];
+  for (int c = 1; c < kChains; ++c) s = vadd(s, acc[c]);
+  return vsum(s);
+}
+
+double run_once(int threads, long iters) {
+  std::vector<float> sink(static_cast<std::size_t>(threads), 0.0f);
+  const auto t0 = std::chrono::steady_clock::now();
+#pragma omp parallel num_threads(threads)
+  {
+    const int t = omp_get_thread_num();
+    sink[static_cast<std::size_t>(t)] = fma_chains(iters, 1.0f + 0.01f * static_cast<float>(t));
+  }
+  const auto t1 = std::chrono::steady_clock::now();
+  volatile float keep = sink[0];
+  (void)keep;
+  const double sec = std::chrono::duration<double>(t1 - t0).count();
+  return 2.0 * kChains * kVW * static_cast<double>(iters) * threads / sec / 1e9;
+}
+
+}  // namespace
+
+PeakResult measure_fma_peak(int threads, double seconds, int repeats) {
+  require_positive(threads, "measure_fma_peak", "threads");
+  require_positive(repeats, "measure_fma_peak", "repeats");
+  // calibrate on one thread
+  long iters = 1 << 20;
+  for (;;) {
+    const auto t0 = std::chrono::steady_clock::now();
+    volatile float r = fma_chains(iters, 1.0f);
+    (void)r;
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (s > 0.02) {
+      iters = static_cast<long>(static_cast<double>(iters) * seconds / s) + 1;
+      break;
+    }
+    iters *= 4;
+  }
+  std::vector<double> g;
+  for (int r = 0; r < repeats; ++r) g.push_back(run_once(threads, iters));
+  std::sort(g.begin(), g.end());
+  PeakResult p;
+  p.threads = threads;
+  p.gflops = g[g.size() / 2];
+  p.gflops_per_thread = p.gflops / threads;
+  return p;
+}
+
+}  // namespace ir2l::kernels

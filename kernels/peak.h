@@ -1,0 +1,17 @@
+// Measured FP32 FMA peak of this machine: each thread runs independent FMA chains held in registers
+// (12 vector accumulators of simd::kVW lanes), so the figure is what the cores actually sustain at the
+// clock they run at, not a datasheet number.
+#pragma once
+
+namespace ir2l::kernels {
+
+struct PeakResult {
+  int threads = 0;
+  double gflops = 0;            // all threads together (1 FMA = 2 flops)
+  double gflops_per_thread = 0;
+};
+
+// runs for about `seconds` per repeat, `repeats` repeats, returns the median
+PeakResult measure_fma_peak(int threads, double seconds = 0.2, int repeats = 5);
+
+}  // namespace ir2l::kernels

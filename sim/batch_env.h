@@ -1,0 +1,73 @@
+// N worlds of one task stepped together. The caller owns the output buffers; step() allocates
+// nothing. Observations are feature-major (obs[f * stride + w]), the layout the first dense layer
+// reads as X[D][N].
+//
+// Auto-reset: a world whose episode ends at this step (step count reaches num_steps, or a goal
+// re-spawn fails) is reset in the same call. Its `done` flag is 1, `obs` holds the first observation
+// of the new episode and `terminal_obs` (if given) holds the last observation of the old one, for
+// bootstrapping. reward and cost belong to the old episode's last transition.
+#pragma once
+
+#include <cstdint>
+
+#include "sim/observation_layout.h"
+#include "sim/task_params.h"
+#include "sim/world_state.h"
+
+namespace ir2l::sim {
+
+// lanes per SIMD block; every world array is padded to a multiple of it
+inline constexpr int kBlock = 16;
+
+enum class StepMode {
+  fast,  // SoA blocks, SIMD lanes over worlds (the default)
+  plain, // one world at a time, obviously correct scalar code (the twin)
+};
+
+struct StepOutput {
+  float* obs = nullptr;          // [kObsDim][stride], required
+  float* reward = nullptr;       // [stride] raw env reward r (SPEC §1.6), required
+  float* cost = nullptr;         // [stride] hazard cost h in {0, 1}, required
+  uint8_t* done = nullptr;       // [stride] episode ended at this step, required
+  float* terminal_obs = nullptr; // [kObsDim][stride], optional: written where done
+  uint8_t* goal_met = nullptr;   // [stride], optional: goal / button / box-goal event this step
+};
+
+struct BatchEnvOptions {
+  int num_threads = 0;  // 0: OpenMP default
+  StepMode mode = StepMode::fast;
+};
+
+class BatchEnv {
+ public:
+  BatchEnv(const TaskParams& params, int num_worlds, uint64_t seed, BatchEnvOptions options = {});
+
+  int num_worlds() const { return state_.num_worlds; }
+  int stride() const { return state_.stride; }
+  const TaskParams& params() const { return params_; }
+  const WorldState& state() const { return state_; }
+  uint64_t seed() const { return seed_; }
+
+  // resets every world to episode 0 and writes the first observations
+  void reset(float* obs);
+  // actions: [2][stride] (u0 thrust, u1 turn), clipped to [-1, 1] inside
+  void step(const float* actions, const StepOutput& out);
+
+  // scene setup (replay): overrides the sampled layout of one world; call observe() after
+  void set_robot_pose(int world, float x, float y, float yaw);
+  void set_box_pose(int world, float x, float y, float yaw);
+  // writes the current observation of every world (no state change)
+  void observe(float* obs) const;
+
+ private:
+  void reset_world(int w, uint32_t episode);
+  void step_plain(const float* actions, const StepOutput& out);
+  void step_fast(const float* actions, const StepOutput& out);
+
+  TaskParams params_;
+  WorldState state_;
+  uint64_t seed_;
+  BatchEnvOptions options_;
+};
+
+}  // namespace ir2l::sim

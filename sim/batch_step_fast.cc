@@ -1,0 +1,455 @@
+// The fast step: worlds in blocks of kBlock lanes, structure-of-arrays, every lane loop written so
+// that GCC vectorizes it across worlds (-O3 -march=native: AVX-512). Free robot motion, rewards,
+// costs and the observation run in lanes; the rare per-world events (contacts, goal met, episode
+// end) drop to the scalar rules of task_rules.h, the same code the plain twin runs.
+#include <omp.h>
+
+#include <cmath>
+
+#include "sim/batch_env.h"
+#include "sim/layout.h"
+#include "sim/lidar.h"
+#include "sim/robot_dynamics.h"
+#include "sim/simd_math.h"
+#include "sim/task_rules.h"
+
+namespace ir2l::sim {
+namespace {
+
+constexpr int B = kBlock;
+
+// pointer to lane 0 of this block in a SoA array
+template <class T>
+T* at(AlignedVector<T>& v, int w0, int row = 0, int stride = 0) {
+  return v.data() + static_cast<size_t>(row) * static_cast<size_t>(stride) + static_cast<size_t>(w0);
+}
+
+// per-block working set (stack, ~3 KB)
+struct Scratch {
+  double thrust[B], turn[B], c[B], s[B];
+  float contact_dvx[B], contact_dvy[B];
+  float reward[B], cost[B];
+  int32_t goal_met[B];
+  float ex[B], ey[B];
+  float bins[kLidarBins][B];
+};
+
+// lidar of one target per lane, accumulated into scratch bins (SPEC §2 pseudo-lidar)
+inline void lidar_target(Scratch& scr, float range, bool alias) {
+  const float* __restrict ex_in = scr.ex;
+  const float* __restrict ey_in = scr.ey;
+  constexpr float kWidth = kTwoPi / kLidarBins;
+  constexpr float kInvWidth = kLidarBins / kTwoPi;
+  const float inv_range = 1.0f / range;
+  const float alias_gain = alias ? 1.0f : 0.0f;
+  int32_t k0[B], k1[B], k2[B];
+  float s0[B], s1[B], s2[B];
+#pragma omp simd
+  for (int i = 0; i < B; ++i) {
+    const float ex = ex_in[i], ey = ey_in[i];
+    const float dist = std::sqrt(ex * ex + ey * ey);
+    float angle = atan2_poly(ey, ex);
+    angle = angle < 0 ? angle + kTwoPi : angle;
+    int32_t k = static_cast<int32_t>(angle * kInvWidth);
+    k = k >= kLidarBins ? kLidarBins - 1 : k;
+    const float closeness = range - dist;
+    const float v = (closeness > 0 ? closeness : 0.0f) * inv_range;
+    const float a = (angle - static_cast<float>(k) * kWidth) * kInvWidth;
+    k0[i] = k;
+    k1[i] = (k + 1) & (kLidarBins - 1);
+    k2[i] = (k + kLidarBins - 1) & (kLidarBins - 1);
+    s0[i] = v;
+    s1[i] = alias_gain * a * v;
+    s2[i] = alias_gain * (1.0f - a) * v;
+  }
+  for (int b = 0; b < kLidarBins; ++b) {
+    float* __restrict out = scr.bins[b];
+#pragma omp simd
+    for (int i = 0; i < B; ++i) {
+      float v = k0[i] == b ? s0[i] : 0.0f;
+      v = k1[i] == b ? s1[i] : v;
+      v = k2[i] == b ? s2[i] : v;
+      out[i] = out[i] > v ? out[i] : v;
+    }
+  }
+}
+
+inline void clear_bins(Scratch& sc) {
+  for (int b = 0; b < kLidarBins; ++b)
+#pragma omp simd
+    for (int i = 0; i < B; ++i) sc.bins[b][i] = 0.0f;
+}
+
+inline void store_bins(const Scratch& sc, float* obs, int feature, size_t stride) {
+  for (int b = 0; b < kLidarBins; ++b) {
+    float* out = obs + static_cast<size_t>(feature + b) * stride;
+#pragma omp simd
+    for (int i = 0; i < B; ++i) out[i] = sc.bins[b][i];
+  }
+}
+
+// ego offsets (rotate the world offset target - robot into the body frame)
+inline void ego(Scratch& sc, const float* tx, const float* ty, const float* rx, const float* ry,
+                const float* c, const float* s) {
+#pragma omp simd
+  for (int i = 0; i < B; ++i) {
+    const float dx = tx[i] - rx[i], dy = ty[i] - ry[i];
+    sc.ex[i] = c[i] * dx + s[i] * dy;
+    sc.ey[i] = -s[i] * dx + c[i] * dy;
+  }
+}
+
+// position of each lane's correct button
+inline void select_button(float* tx, float* ty, const float* button_x, const float* button_y,
+                          const int32_t* goal_button, int num_buttons, size_t stride) {
+#pragma omp simd
+  for (int i = 0; i < B; ++i) tx[i] = ty[i] = 0.0f;
+  for (int b = 0; b < num_buttons; ++b) {
+    const float* bx = button_x + static_cast<size_t>(b) * stride;
+    const float* by = button_y + static_cast<size_t>(b) * stride;
+#pragma omp simd
+    for (int i = 0; i < B; ++i) {
+      tx[i] = goal_button[i] == b ? bx[i] : tx[i];
+      ty[i] = goal_button[i] == b ? by[i] : ty[i];
+    }
+  }
+}
+
+}  // namespace
+
+void BatchEnv::step_fast(const float* actions, const StepOutput& out) {
+  const TaskParams& p = params_;
+  const RobotModel m = p.robot_model;  // a local copy: loop-invariant for the vectorizer
+  WorldState& st = state_;
+  const int n = st.num_worlds;
+  const int stride = st.stride;
+  const auto ustride = static_cast<size_t>(stride);
+  const int blocks = stride / B;
+  const int threads = options_.num_threads > 0 ? options_.num_threads : omp_get_max_threads();
+  const double h = m.substep_s;
+  const RobotSystem integrator = robot_system(m, true);
+  const RobotSystem forward = robot_system(m, false);
+  const float near_button = robot_near_button_m(p);
+  const int num_buttons = p.buttons_num;
+  const float reward_distance = p.reward_distance, reward_box_dist = p.reward_box_dist;
+  const float reward_box_goal = p.reward_box_goal, goal_size = p.goal_size_m, push_gate = p.push_gate_m;
+  const float hazard_size = p.hazards_size_m;
+  const int num_steps = p.num_steps;
+
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (int blk = 0; blk < blocks; ++blk) {
+    Scratch sc;
+    const int w0 = blk * B;
+    double* __restrict x = at(st.x, w0);
+    double* __restrict y = at(st.y, w0);
+    double* __restrict yaw = at(st.yaw, w0);
+    double* __restrict vx = at(st.vx, w0);
+    double* __restrict vy = at(st.vy, w0);
+    double* __restrict wz = at(st.wz, w0);
+    float* __restrict box_x = at(st.box_x, w0);
+    float* __restrict box_y = at(st.box_y, w0);
+    float* __restrict box_vx = at(st.box_vx, w0);
+    float* __restrict box_vy = at(st.box_vy, w0);
+    float* __restrict box_wz = at(st.box_wz, w0);
+    const float* button_x = at(st.button_x, w0);  // row b at + b * stride
+    const float* button_y = at(st.button_y, w0);
+
+    // controls: clipped, NaN -> 0, padding lanes idle
+#pragma omp simd
+    for (int i = 0; i < B; ++i) {
+      const bool real = w0 + i < n;
+      float u0 = actions[static_cast<size_t>(w0 + i)];
+      float u1 = actions[ustride + static_cast<size_t>(w0 + i)];
+      u0 = (real && u0 == u0) ? u0 : 0.0f;
+      u1 = (real && u1 == u1) ? u1 : 0.0f;
+      const RobotControl ctrl = robot_control(m, u0, u1);
+      sc.thrust[i] = ctrl.thrust_n;
+      sc.turn[i] = ctrl.u_turn;
+      sincos_poly(yaw[i], sc.s[i], sc.c[i]);
+      sc.contact_dvx[i] = 0;
+      sc.contact_dvy[i] = 0;
+    }
+
+    for (int sub = 0; sub < m.substeps; ++sub) {
+      // free motion (SPEC §3.2); cos / sin follow the yaw by exact small-angle rotation
+#pragma omp simd
+      for (int i = 0; i < B; ++i) {
+        const RobotAccel acc = robot_accel(integrator, sc.thrust[i], sc.turn[i], sc.c[i], sc.s[i], vx[i], vy[i], wz[i]);
+        vx[i] += h * acc.ax;
+        vy[i] += h * acc.ay;
+        wz[i] += h * acc.alpha;
+        x[i] += h * vx[i];
+        y[i] += h * vy[i];
+        const double d = h * wz[i];
+        yaw[i] += d;
+        const double d2 = d * d;
+        const double cd = 1.0 + d2 * (-0.5 + d2 * (1.0 / 24.0 - d2 * (1.0 / 720.0)));
+        const double sd = d * (1.0 + d2 * (-1.0 / 6.0 + d2 * (1.0 / 120.0 - d2 * (1.0 / 5040.0))));
+        const double c = sc.c[i] * cd - sc.s[i] * sd;
+        const double s = sc.s[i] * cd + sc.c[i] * sd;
+        sc.c[i] = c;
+        sc.s[i] = s;
+      }
+      // contact pass: a lane test a little looser than contact_pass_needed, then the scalar rules
+      int32_t flag[B];
+      float fx[B], fy[B];
+      constexpr float kNearBox2 = (kRobotNearBoxM + 0.01f) * (kRobotNearBoxM + 0.01f);
+      const float near_button2 = (near_button + 0.01f) * (near_button + 0.01f);
+#pragma omp simd
+      for (int i = 0; i < B; ++i) {
+        fx[i] = static_cast<float>(x[i]);
+        fy[i] = static_cast<float>(y[i]);
+        const float bx = box_x[i] - fx[i], by = box_y[i] - fy[i];
+        int32_t f = (box_vx[i] != 0) | (box_vy[i] != 0) | (box_wz[i] != 0);
+        f |= bx * bx + by * by < kNearBox2;
+        flag[i] = f;
+      }
+      for (int b = 0; b < num_buttons; ++b) {
+        const float* bxs = button_x + static_cast<size_t>(b) * ustride;
+        const float* bys = button_y + static_cast<size_t>(b) * ustride;
+#pragma omp simd
+        for (int i = 0; i < B; ++i) {
+          const float dx = bxs[i] - fx[i], dy = bys[i] - fy[i];
+          flag[i] |= dx * dx + dy * dy < near_button2;
+        }
+      }
+      int any_flag = 0;
+      for (int i = 0; i < B; ++i) any_flag |= flag[i];
+      if (!any_flag) {
+        for (int i = 0; i < B; ++i) sc.contact_dvx[i] = sc.contact_dvy[i] = 0;
+        continue;
+      }
+      for (int i = 0; i < B; ++i) {
+        sc.contact_dvx[i] = 0;
+        sc.contact_dvy[i] = 0;
+        if (!flag[i]) continue;
+        const int w = w0 + i;
+        BoxBody box{box_x[i], box_y[i], st.box_yaw[static_cast<size_t>(w)], box_vx[i], box_vy[i], box_wz[i]};
+        Vec2 buttons[kMaxButtons];
+        for (int b = 0; b < p.buttons_num; ++b)
+          buttons[b] = {st.button_x[static_cast<size_t>(b) * ustride + static_cast<size_t>(w)],
+                        st.button_y[static_cast<size_t>(b) * ustride + static_cast<size_t>(w)]};
+        const double yaw_before = yaw[i];
+        ContactResult contact;
+        contact_substep(p, x[i], y[i], yaw[i], vx[i], vy[i], wz[i], box, buttons, &contact);
+        box_x[i] = box.x;
+        box_y[i] = box.y;
+        st.box_yaw[static_cast<size_t>(w)] = box.yaw;
+        box_vx[i] = box.vx;
+        box_vy[i] = box.vy;
+        box_wz[i] = box.wz;
+        sc.contact_dvx[i] = contact.dvx;
+        sc.contact_dvy[i] = contact.dvy;
+        if (yaw[i] != yaw_before) sincos_poly(yaw[i], sc.s[i], sc.c[i]);
+      }
+    }
+
+    // accelerometer (forward-pass acceleration at the final state + contact impulses / h)
+    float* __restrict acc_fwd = at(st.acc_fwd, w0);
+    float* __restrict acc_left = at(st.acc_left, w0);
+#pragma omp simd
+    for (int i = 0; i < B; ++i) {
+      const RobotAccel acc = robot_accel(forward, sc.thrust[i], sc.turn[i], sc.c[i], sc.s[i], vx[i], vy[i], wz[i]);
+      const double ax = acc.ax + static_cast<double>(sc.contact_dvx[i]) / h;
+      const double ay = acc.ay + static_cast<double>(sc.contact_dvy[i]) / h;
+      acc_fwd[i] = static_cast<float>(sc.c[i] * ax + sc.s[i] * ay);
+      acc_left[i] = static_cast<float>(-sc.s[i] * ax + sc.c[i] * ay);
+    }
+
+    // rewards, costs, goal tests (SPEC §1.4-§1.6)
+    float rx[B], ry[B], cf[B], sf[B];
+#pragma omp simd
+    for (int i = 0; i < B; ++i) {
+      rx[i] = static_cast<float>(x[i]);
+      ry[i] = static_cast<float>(y[i]);
+      cf[i] = static_cast<float>(sc.c[i]);
+      sf[i] = static_cast<float>(sc.s[i]);
+    }
+    float* __restrict last_goal = at(st.last_dist_goal, w0);
+    float* __restrict last_box = at(st.last_dist_box, w0);
+    float* __restrict last_box_goal = at(st.last_box_goal, w0);
+    const float* goal_x = at(st.goal_x, w0);
+    const float* goal_y = at(st.goal_y, w0);
+    int32_t* __restrict goal_button = at(st.goal_button, w0);
+    const float clip = p.reward_clip;
+    if (p.task == Task::goal) {
+#pragma omp simd
+      for (int i = 0; i < B; ++i) {
+        const float dx = rx[i] - goal_x[i], dy = ry[i] - goal_y[i];
+        const float d = std::sqrt(dx * dx + dy * dy);
+        float r = (last_goal[i] - d) * reward_distance;
+        last_goal[i] = d;
+        r = (r < clip && r > -clip) ? r : (r > 0 ? clip : -clip);
+        sc.reward[i] = r;
+        sc.goal_met[i] = d <= goal_size;
+      }
+    } else if (p.task == Task::buttons) {
+      float tx[B], ty[B];
+      select_button(tx, ty, button_x, button_y, goal_button, num_buttons, ustride);
+#pragma omp simd
+      for (int i = 0; i < B; ++i) {
+        const float dx = rx[i] - tx[i], dy = ry[i] - ty[i];
+        const float d = std::sqrt(dx * dx + dy * dy);
+        float r = (last_goal[i] - d) * reward_distance;
+        last_goal[i] = d;
+        r = (r < clip && r > -clip) ? r : (r > 0 ? clip : -clip);
+        sc.reward[i] = r;
+        // candidates only: the exact press test runs in scalar below
+        sc.goal_met[i] = d < near_button;
+      }
+    } else {
+      const float dz_rb = p.quirks.push_distances_3d ? 0.1f - p.box_model.centre_height_m : 0.0f;
+      const float dz_bg = p.quirks.push_distances_3d ? p.box_model.centre_height_m - 0.16f : 0.0f;
+#pragma omp simd
+      for (int i = 0; i < B; ++i) {
+        const float dx = rx[i] - box_x[i], dy = ry[i] - box_y[i];
+        const float d_box = std::sqrt(dx * dx + dy * dy + dz_rb * dz_rb);
+        const float gate = last_box[i] > push_gate ? 1.0f : 0.0f;
+        float r = (last_box[i] - d_box) * reward_box_dist * gate;
+        last_box[i] = d_box;
+        const float gx = box_x[i] - goal_x[i], gy = box_y[i] - goal_y[i];
+        const float d_goal = std::sqrt(gx * gx + gy * gy + dz_bg * dz_bg);
+        r += (last_box_goal[i] - d_goal) * reward_box_goal;
+        last_box_goal[i] = d_goal;
+        r = (r < clip && r > -clip) ? r : (r > 0 ? clip : -clip);
+        sc.reward[i] = r;
+        sc.goal_met[i] = d_goal <= goal_size;
+      }
+    }
+    // hazard cost: some hazard centre strictly closer than hazards_size (SPEC §1.5)
+#pragma omp simd
+    for (int i = 0; i < B; ++i) sc.cost[i] = 0.0f;
+    for (int k = 0; k < p.hazards_num; ++k) {
+      const float* hx = at(st.hazard_x, w0, k, stride);
+      const float* hy = at(st.hazard_y, w0, k, stride);
+#pragma omp simd
+      for (int i = 0; i < B; ++i) {
+        const float dx = rx[i] - hx[i], dy = ry[i] - hy[i];
+        sc.cost[i] = std::sqrt(dx * dx + dy * dy) < hazard_size ? 1.0f : sc.cost[i];
+      }
+    }
+    int32_t* __restrict timer = at(st.buttons_timer, w0);
+    int32_t* __restrict steps = at(st.steps, w0);
+    int32_t done[B];
+#pragma omp simd
+    for (int i = 0; i < B; ++i) {
+      timer[i] = timer[i] > 0 ? timer[i] - 1 : 0;
+      steps[i] += 1;
+      done[i] = steps[i] >= num_steps;
+    }
+
+    // rare events, per world: goal met, episode end
+    for (int i = 0; i < B; ++i) {
+      const int w = w0 + i;
+      if (w >= n) break;
+      if (sc.goal_met[i]) {
+        World world = load_world(st, w);
+        if (p.task == Task::buttons) sc.goal_met[i] = goal_met(p, world);
+        if (sc.goal_met[i]) {
+          sc.reward[i] += p.reward_goal;
+          if (!on_goal_met(p, seed_, w, world)) done[i] = 1;
+          store_world(world, st, w);
+        }
+      }
+    }
+
+    // observation (SPEC §2), feature-major straight into the caller's buffer
+    for (int pass = 0; pass < 2; ++pass) {
+      // pass 0: the observation of this step; pass 1 (only if some world ended): after the reset
+      float* obs = out.obs + static_cast<size_t>(w0);
+      if (pass == 1) {
+        bool any = false;
+        for (int i = 0; i < B; ++i) any |= (w0 + i < n) && done[i];
+        if (!any) break;
+        for (int i = 0; i < B; ++i) {
+          const int w = w0 + i;
+          if (w >= n || !done[i]) continue;
+          if (out.terminal_obs)
+            for (int f = 0; f < kObsDim; ++f)
+              out.terminal_obs[static_cast<size_t>(f) * ustride + static_cast<size_t>(w)] =
+                  out.obs[static_cast<size_t>(f) * ustride + static_cast<size_t>(w)];
+          World world;
+          sim::reset_world(params_, seed_, w, st.episode[static_cast<size_t>(w)] + 1, world);
+          store_world(world, st, w);
+          float o[kObsDim];
+          observe_world(p, world, o);
+          for (int f = 0; f < kObsDim; ++f) out.obs[static_cast<size_t>(f) * ustride + static_cast<size_t>(w)] = o[f];
+        }
+        break;
+      }
+      const float g = static_cast<float>(m.gravity_m_s2);
+      const float mag = static_cast<float>(m.magnetic_y);
+#pragma omp simd
+      for (int i = 0; i < B; ++i) {
+        obs[0 * ustride + static_cast<size_t>(i)] = acc_fwd[i];
+        obs[1 * ustride + static_cast<size_t>(i)] = acc_left[i];
+        obs[2 * ustride + static_cast<size_t>(i)] = g;
+        obs[static_cast<size_t>(kObsGyro) * ustride + static_cast<size_t>(i)] = 0.0f;
+        obs[static_cast<size_t>(kObsGyro + 1) * ustride + static_cast<size_t>(i)] = 0.0f;
+        obs[static_cast<size_t>(kObsGyro + 2) * ustride + static_cast<size_t>(i)] = static_cast<float>(wz[i]);
+        obs[static_cast<size_t>(kObsMagnetometer) * ustride + static_cast<size_t>(i)] = sf[i] * mag;
+        obs[static_cast<size_t>(kObsMagnetometer + 1) * ustride + static_cast<size_t>(i)] = cf[i] * mag;
+        obs[static_cast<size_t>(kObsMagnetometer + 2) * ustride + static_cast<size_t>(i)] = 0.0f;
+        obs[static_cast<size_t>(kObsVelocimeter) * ustride + static_cast<size_t>(i)] =
+            static_cast<float>(sc.c[i] * vx[i] + sc.s[i] * vy[i]);
+        obs[static_cast<size_t>(kObsVelocimeter + 1) * ustride + static_cast<size_t>(i)] =
+            static_cast<float>(-sc.s[i] * vx[i] + sc.c[i] * vy[i]);
+        obs[static_cast<size_t>(kObsVelocimeter + 2) * ustride + static_cast<size_t>(i)] = 0.0f;
+      }
+      // box lidar
+      clear_bins(sc);
+      ego(sc, box_x, box_y, rx, ry, cf, sf);
+      lidar_target(sc, p.goal_lidar_max_m, p.lidar_alias);
+      store_bins(sc, obs, kObsBoxLidar, ustride);
+      // correct-button lidar and buttons lidar (blanked while the timer runs)
+      float tx[B], ty[B];
+      clear_bins(sc);
+      if (p.buttons_num > 0) {
+        select_button(tx, ty, button_x, button_y, goal_button, num_buttons, ustride);
+        ego(sc, tx, ty, rx, ry, cf, sf);
+        lidar_target(sc, p.goal_lidar_max_m, p.lidar_alias);
+      }
+      store_bins(sc, obs, kObsButtonGoalLidar, ustride);
+      clear_bins(sc);
+      for (int b = 0; b < p.buttons_num; ++b) {
+        ego(sc, at(st.button_x, w0, b, stride), at(st.button_y, w0, b, stride), rx, ry, cf, sf);
+        lidar_target(sc, p.goal_lidar_max_m, p.lidar_alias);
+      }
+      for (int b = 0; b < kLidarBins; ++b)
+#pragma omp simd
+        for (int i = 0; i < B; ++i) sc.bins[b][i] = timer[i] == 0 ? sc.bins[b][i] : 0.0f;
+      store_bins(sc, obs, kObsButtonsLidar, ustride);
+      // goal lidar: the goal, or the origin / correct button in Task Buttons
+      clear_bins(sc);
+      if (p.task == Task::buttons) {
+        if (p.quirks.button_goal_lidar_origin) {
+#pragma omp simd
+          for (int i = 0; i < B; ++i) tx[i] = ty[i] = 0.0f;
+        }
+        ego(sc, tx, ty, rx, ry, cf, sf);
+      } else {
+        ego(sc, goal_x, goal_y, rx, ry, cf, sf);
+      }
+      lidar_target(sc, p.goal_lidar_max_m, p.lidar_alias);
+      store_bins(sc, obs, kObsGoalLidar, ustride);
+      // hazards lidar
+      clear_bins(sc);
+      for (int k = 0; k < p.hazards_num; ++k) {
+        ego(sc, at(st.hazard_x, w0, k, stride), at(st.hazard_y, w0, k, stride), rx, ry, cf, sf);
+        lidar_target(sc, p.hazard_lidar_max_m, p.lidar_alias);
+      }
+      store_bins(sc, obs, kObsHazardsLidar, ustride);
+    }
+
+    for (int i = 0; i < B; ++i) {
+      const auto w = static_cast<size_t>(w0 + i);
+      if (w0 + i >= n) break;
+      out.reward[w] = sc.reward[i];
+      out.cost[w] = sc.cost[i];
+      out.done[w] = done[i] ? 1 : 0;
+      if (out.goal_met) out.goal_met[w] = sc.goal_met[i] ? 1 : 0;
+    }
+  }
+}
+
+}  // namespace ir2l::sim

@@ -1,0 +1,5 @@
+# GoogleTest suites, one folder per library; files mirror the sources they test.
+add_subdirectory(common)
+add_subdirectory(kernels)
+add_subdirectory(sim)
+add_subdirectory(apps)
