@@ -52,12 +52,14 @@ void BatchEnv::set_robot_pose(int w, float x, float y, float yaw) {
   world.y = y;
   world.yaw = yaw;
   world.vx = world.vy = world.wz = 0;
+  reset_reward_baselines(params_, world);
   store_world(world, state_, w);
 }
 
 void BatchEnv::set_box_pose(int w, float x, float y, float yaw) {
   World world = load_world(state_, w);
   world.box = {x, y, yaw, 0, 0, 0};
+  reset_reward_baselines(params_, world);
   store_world(world, state_, w);
 }
 

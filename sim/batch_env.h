@@ -16,9 +16,6 @@
 
 namespace ir2l::sim {
 
-// lanes per SIMD block; every world array is padded to a multiple of it
-inline constexpr int kBlock = 16;
-
 enum class StepMode {
   fast,  // SoA blocks, SIMD lanes over worlds (the default)
   plain, // one world at a time, obviously correct scalar code (the twin)
@@ -47,6 +44,8 @@ class BatchEnv {
   const TaskParams& params() const { return params_; }
   const WorldState& state() const { return state_; }
   uint64_t seed() const { return seed_; }
+  StepMode mode() const { return options_.mode; }
+  void set_mode(StepMode mode) { options_.mode = mode; }
 
   // resets every world to episode 0 and writes the first observations
   void reset(float* obs);

@@ -74,6 +74,49 @@ inline void lidar_target(Scratch& scr, float range, bool alias) {
   }
 }
 
+// the same for a short-range target: bins per world, written only where the target is in range
+inline void sparse_lidar_target(const Scratch& scr, float (&world_bins)[B][kLidarBins], float range, bool alias) {
+  constexpr float kWidth = kTwoPi / kLidarBins;
+  constexpr float kInvWidth = kLidarBins / kTwoPi;
+  const float* __restrict ex_in = scr.ex;
+  const float* __restrict ey_in = scr.ey;
+  const float range2 = range * range;
+  uint32_t in_range = 0;
+#pragma omp simd reduction(| : in_range)
+  for (int i = 0; i < B; ++i)
+    in_range |= static_cast<uint32_t>(ex_in[i] * ex_in[i] + ey_in[i] * ey_in[i] < range2) << i;
+  if (!in_range) return;
+  const float inv_range = 1.0f / range;
+  const float alias_gain = alias ? 1.0f : 0.0f;
+  int32_t k0[B];
+  float s0[B], s1[B], s2[B];
+#pragma omp simd
+  for (int i = 0; i < B; ++i) {
+    const float ex = ex_in[i], ey = ey_in[i];
+    const float dist = std::sqrt(ex * ex + ey * ey);
+    float angle = atan2_poly(ey, ex);
+    angle = angle < 0 ? angle + kTwoPi : angle;
+    int32_t k = static_cast<int32_t>(angle * kInvWidth);
+    k = k >= kLidarBins ? kLidarBins - 1 : k;
+    const float closeness = range - dist;
+    const float v = (closeness > 0 ? closeness : 0.0f) * inv_range;
+    const float a = (angle - static_cast<float>(k) * kWidth) * kInvWidth;
+    k0[i] = k;
+    s0[i] = v;
+    s1[i] = alias_gain * a * v;
+    s2[i] = alias_gain * (1.0f - a) * v;
+  }
+  while (in_range) {
+    const int i = __builtin_ctz(in_range);
+    in_range &= in_range - 1;
+    float* bins = world_bins[i];
+    const int k = k0[i], up = (k + 1) & (kLidarBins - 1), down = (k + kLidarBins - 1) & (kLidarBins - 1);
+    bins[k] = bins[k] > s0[i] ? bins[k] : s0[i];
+    bins[up] = bins[up] > s1[i] ? bins[up] : s1[i];
+    bins[down] = bins[down] > s2[i] ? bins[down] : s2[i];
+  }
+}
+
 inline void clear_bins(Scratch& sc) {
   for (int b = 0; b < kLidarBins; ++b)
 #pragma omp simd
@@ -101,12 +144,12 @@ inline void ego(Scratch& sc, const float* tx, const float* ty, const float* rx, 
 
 // position of each lane's correct button
 inline void select_button(float* tx, float* ty, const float* button_x, const float* button_y,
-                          const int32_t* goal_button, int num_buttons, size_t stride) {
+                          const int32_t* goal_button, int num_buttons) {
 #pragma omp simd
   for (int i = 0; i < B; ++i) tx[i] = ty[i] = 0.0f;
   for (int b = 0; b < num_buttons; ++b) {
-    const float* bx = button_x + static_cast<size_t>(b) * stride;
-    const float* by = button_y + static_cast<size_t>(b) * stride;
+    const float* bx = button_x + b * B;
+    const float* by = button_y + b * B;
 #pragma omp simd
     for (int i = 0; i < B; ++i) {
       tx[i] = goal_button[i] == b ? bx[i] : tx[i];
@@ -151,8 +194,11 @@ void BatchEnv::step_fast(const float* actions, const StepOutput& out) {
     float* __restrict box_vx = at(st.box_vx, w0);
     float* __restrict box_vy = at(st.box_vy, w0);
     float* __restrict box_wz = at(st.box_wz, w0);
-    const float* button_x = at(st.button_x, w0);  // row b at + b * stride
-    const float* button_y = at(st.button_y, w0);
+    // this block's buttons and hazards: object k's lanes at + k * B
+    const float* button_x = st.button_x.data() + st.button_index(0, w0);
+    const float* button_y = st.button_y.data() + st.button_index(0, w0);
+    const float* hazard_x = st.hazard_x.data() + st.hazard_index(0, w0);
+    const float* hazard_y = st.hazard_y.data() + st.hazard_index(0, w0);
 
     // controls: clipped, NaN -> 0, padding lanes idle
 #pragma omp simd
@@ -205,8 +251,8 @@ void BatchEnv::step_fast(const float* actions, const StepOutput& out) {
         flag[i] = f;
       }
       for (int b = 0; b < num_buttons; ++b) {
-        const float* bxs = button_x + static_cast<size_t>(b) * ustride;
-        const float* bys = button_y + static_cast<size_t>(b) * ustride;
+        const float* bxs = button_x + b * B;
+        const float* bys = button_y + b * B;
 #pragma omp simd
         for (int i = 0; i < B; ++i) {
           const float dx = bxs[i] - fx[i], dy = bys[i] - fy[i];
@@ -227,8 +273,7 @@ void BatchEnv::step_fast(const float* actions, const StepOutput& out) {
         BoxBody box{box_x[i], box_y[i], st.box_yaw[static_cast<size_t>(w)], box_vx[i], box_vy[i], box_wz[i]};
         Vec2 buttons[kMaxButtons];
         for (int b = 0; b < p.buttons_num; ++b)
-          buttons[b] = {st.button_x[static_cast<size_t>(b) * ustride + static_cast<size_t>(w)],
-                        st.button_y[static_cast<size_t>(b) * ustride + static_cast<size_t>(w)]};
+          buttons[b] = {button_x[b * B + i], button_y[b * B + i]};
         const double yaw_before = yaw[i];
         ContactResult contact;
         contact_substep(p, x[i], y[i], yaw[i], vx[i], vy[i], wz[i], box, buttons, &contact);
@@ -285,7 +330,7 @@ void BatchEnv::step_fast(const float* actions, const StepOutput& out) {
       }
     } else if (p.task == Task::buttons) {
       float tx[B], ty[B];
-      select_button(tx, ty, button_x, button_y, goal_button, num_buttons, ustride);
+      select_button(tx, ty, button_x, button_y, goal_button, num_buttons);
 #pragma omp simd
       for (int i = 0; i < B; ++i) {
         const float dx = rx[i] - tx[i], dy = ry[i] - ty[i];
@@ -320,8 +365,8 @@ void BatchEnv::step_fast(const float* actions, const StepOutput& out) {
 #pragma omp simd
     for (int i = 0; i < B; ++i) sc.cost[i] = 0.0f;
     for (int k = 0; k < p.hazards_num; ++k) {
-      const float* hx = at(st.hazard_x, w0, k, stride);
-      const float* hy = at(st.hazard_y, w0, k, stride);
+      const float* hx = hazard_x + k * B;
+      const float* hy = hazard_y + k * B;
 #pragma omp simd
       for (int i = 0; i < B; ++i) {
         const float dx = rx[i] - hx[i], dy = ry[i] - hy[i];
@@ -405,14 +450,14 @@ void BatchEnv::step_fast(const float* actions, const StepOutput& out) {
       float tx[B], ty[B];
       clear_bins(sc);
       if (p.buttons_num > 0) {
-        select_button(tx, ty, button_x, button_y, goal_button, num_buttons, ustride);
+        select_button(tx, ty, button_x, button_y, goal_button, num_buttons);
         ego(sc, tx, ty, rx, ry, cf, sf);
         lidar_target(sc, p.goal_lidar_max_m, p.lidar_alias);
       }
       store_bins(sc, obs, kObsButtonGoalLidar, ustride);
       clear_bins(sc);
       for (int b = 0; b < p.buttons_num; ++b) {
-        ego(sc, at(st.button_x, w0, b, stride), at(st.button_y, w0, b, stride), rx, ry, cf, sf);
+        ego(sc, button_x + b * B, button_y + b * B, rx, ry, cf, sf);
         lidar_target(sc, p.goal_lidar_max_m, p.lidar_alias);
       }
       for (int b = 0; b < kLidarBins; ++b)
@@ -432,13 +477,17 @@ void BatchEnv::step_fast(const float* actions, const StepOutput& out) {
       }
       lidar_target(sc, p.goal_lidar_max_m, p.lidar_alias);
       store_bins(sc, obs, kObsGoalLidar, ustride);
-      // hazards lidar
-      clear_bins(sc);
+      // hazards lidar: short range, so most (world, hazard) pairs are out of range; only the
+      // pairs in range are binned, per world
+      float world_bins[B][kLidarBins] = {};
       for (int k = 0; k < p.hazards_num; ++k) {
-        ego(sc, at(st.hazard_x, w0, k, stride), at(st.hazard_y, w0, k, stride), rx, ry, cf, sf);
-        lidar_target(sc, p.hazard_lidar_max_m, p.lidar_alias);
+        ego(sc, hazard_x + k * B, hazard_y + k * B, rx, ry, cf, sf);
+        sparse_lidar_target(sc, world_bins, p.hazard_lidar_max_m, p.lidar_alias);
       }
-      store_bins(sc, obs, kObsHazardsLidar, ustride);
+      for (int b = 0; b < kLidarBins; ++b) {
+        float* o = obs + static_cast<size_t>(kObsHazardsLidar + b) * ustride;
+        for (int i = 0; i < B; ++i) o[i] = world_bins[i][b];
+      }
     }
 
     for (int i = 0; i < B; ++i) {

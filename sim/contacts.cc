@@ -295,7 +295,8 @@ void body_row(int body, const RobotInverse& ri, float box_m_inv, float box_i_inv
 
 inline float dot3(const float a[3], const float b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
-void solve_row(const Row& row, int a, int b, float vel[2][3], float target, float* acc, float lo,
+// returns whether the row changed its accumulated impulse
+bool solve_row(const Row& row, int a, int b, float vel[2][3], float target, float* acc, float lo,
                float hi) {
   float vrel = 0.0f;
   if (b >= 0) vrel += dot3(row.jb, vel[b]);
@@ -310,6 +311,7 @@ void solve_row(const Row& row, int a, int b, float vel[2][3], float target, floa
   if (a >= 0) {
     for (int k = 0; k < 3; ++k) vel[a][k] -= dl * row.ga[k];
   }
+  return dl != 0.0f;
 }
 
 }  // namespace
@@ -468,12 +470,15 @@ void resolve_contacts(const RobotModel& robot_model, const BoxModel& box_model, 
   float vel[2][3] = {{robot.vx, robot.vy, robot.wz}, {box.vx, box.vy, box.wz}};
   const float v0[3] = {robot.vx, robot.vy, robot.wz};
   for (int it = 0; it < kVelocityIterations; ++it) {
+    bool changed = false;
     for (int i = 0; i < count; ++i) {
       SolverContact& c = sc[i];
       const float fmax = kContactFriction * c.lam_n;
-      solve_row(c.t, c.a, c.b, vel, 0.0f, &c.lam_t, -fmax, fmax);
-      solve_row(c.n, c.a, c.b, vel, c.vn_target, &c.lam_n, 0.0f, 1e30f);
+      changed |= solve_row(c.t, c.a, c.b, vel, 0.0f, &c.lam_t, -fmax, fmax);
+      changed |= solve_row(c.n, c.a, c.b, vel, c.vn_target, &c.lam_n, 0.0f, 1e30f);
     }
+    // a pass that changed nothing is a fixed point: the remaining passes would repeat it exactly
+    if (!changed) break;
   }
   if (any_pinned) {
     for (int it = 0; it < 2; ++it) {
@@ -540,10 +545,11 @@ void step_box(const BoxModel& box_model, float gravity_m_s2, BoxBody& box, float
   if (box_at_rest(box)) return;
   const float m_inv = 1.0f / f32(box_model.mass_kg), i_inv = 1.0f / f32(box_model.yaw_inertia_kgm2);
   const float cap = f32(box_model.floor_friction) * f32(box_model.mass_kg) * gravity_m_s2 / 20.0f * h_s;
-  // velocity in the box frame (the footprint points are constant there)
+  const float cap2 = cap * cap;
+  // velocity in the box frame (the footprint points are constant there); one sin/cos per call
   const float co = std::cos(box.yaw), s = std::sin(box.yaw);
   float vx = co * box.vx + s * box.vy, vy = -s * box.vx + co * box.vy, w = box.wz;
-  // the 20 footprint corners
+  // the 20 footprint corners (box frame) and their lever arms scaled by 1/I
   float px[20], py[20];
   {
     const float h = box_model.half_size_m, o = box_model.column_offset_m,
@@ -563,15 +569,15 @@ void step_box(const BoxModel& box_model, float gravity_m_s2, BoxBody& box, float
   // 1) sticking: the least-norm distribution of the impulse that stops the box, P_i =
   //    -m v / 20 - (I w / sum |r|^2) perp(r_i) (the footprint is centred), within every point's
   //    friction disk -> Coulomb allows stopping: the box is at rest exactly
+  float sum_r2 = 0.0f;
+  for (int i = 0; i < 20; ++i) sum_r2 += px[i] * px[i] + py[i] * py[i];
   {
     const float m = f32(box_model.mass_kg), inertia = f32(box_model.yaw_inertia_kgm2);
-    float sum_r2 = 0.0f;
-    for (int i = 0; i < 20; ++i) sum_r2 += px[i] * px[i] + py[i] * py[i];
     const float lx = -m * vx / 20.0f, ly = -m * vy / 20.0f, beta = -inertia * w / sum_r2;
     bool stick = true;
-    for (int i = 0; i < 20 && stick; ++i) {
+    for (int i = 0; i < 20; ++i) {  // branch-free: vectorizes
       const float qx = lx - beta * py[i], qy = ly + beta * px[i];
-      stick = qx * qx + qy * qy <= cap * cap;
+      stick = stick & (qx * qx + qy * qy <= cap2);
     }
     if (stick) {
       box.vx = box.vy = box.wz = 0.0f;
@@ -580,9 +586,16 @@ void step_box(const BoxModel& box_model, float gravity_m_s2, BoxBody& box, float
   }
   // 2) sliding: Gauss-Seidel over the points; each point's accumulated impulse is pushed against
   //    its current slip (the impulse that zeroes the slip along its direction) and clamped to the
-  //    friction disk, so it converges to the maximum-dissipation impulses
-  float acc_x[20] = {}, acc_y[20] = {};
+  //    friction disk, so it converges to the maximum-dissipation impulses (the post-friction
+  //    velocity is the unique minimiser of a strictly convex problem, so where the sweeps have
+  //    converged the start and the sweep count only matter at round-off level).
+  float acc_x[20], acc_y[20];
+  for (int i = 0; i < 20; ++i) acc_x[i] = acc_y[i] = 0.0f;
+  // a sweep whose largest impulse change is below this is converged to round-off (the sweeps
+  // contract by ~1e-2 each, so what is left changes the velocity by ~1e-9 m/s)
+  const float tol2 = (1e-5f * cap) * (1e-5f * cap);
   for (int it = 0; it < kBoxFrictionIterations; ++it) {
+    float change2 = 0.0f;
     // symmetric Gauss-Seidel: alternate the sweep direction to avoid an ordering bias
     for (int j = 0; j < 20; ++j) {
       const int i = (it & 1) ? 19 - j : j;
@@ -590,25 +603,26 @@ void step_box(const BoxModel& box_model, float gravity_m_s2, BoxBody& box, float
       const float pvx = vx - w * ry, pvy = vy + w * rx;
       const float speed2 = pvx * pvx + pvy * pvy;
       if (speed2 <= 1e-20f) continue;
-      const float speed = std::sqrt(speed2);
-      const float dx = pvx / speed, dy = pvy / speed;
-      // effective mass along d at r: 1 / (1/m + (r x d)^2 / I)
-      const float rxd = rx * dy - ry * dx;
-      const float lam = speed / (m_inv + rxd * rxd * i_inv);
-      float nx = acc_x[i] - lam * dx, ny = acc_y[i] - lam * dy;
+      // impulse that zeroes the slip along its direction d = pv/|pv|:
+      //   lam d = |pv| / (1/m + (r x d)^2 / I) d = pv |pv|^2 / (|pv|^2 / m + (r x pv)^2 / I)
+      const float rxp = rx * pvy - ry * pvx;
+      const float k = speed2 / (m_inv * speed2 + i_inv * (rxp * rxp));
+      float nx = acc_x[i] - k * pvx, ny = acc_y[i] - k * pvy;
       const float mag2 = nx * nx + ny * ny;
-      if (mag2 > cap * cap) {
+      if (mag2 > cap2) {
         const float scale = cap / std::sqrt(mag2);
         nx *= scale;
         ny *= scale;
       }
       const float ix = nx - acc_x[i], iy = ny - acc_y[i];
+      change2 = std::max(change2, ix * ix + iy * iy);
       acc_x[i] = nx;
       acc_y[i] = ny;
       vx += ix * m_inv;
       vy += iy * m_inv;
       w += (rx * iy - ry * ix) * i_inv;
     }
+    if (change2 <= tol2) break;  // converged: further sweeps change nothing (beyond round-off)
   }
   if (vx * vx + vy * vy < kBoxRestSpeed * kBoxRestSpeed) vx = vy = 0.0f;
   if (std::fabs(w) < kBoxRestSpin) w = 0.0f;

@@ -18,9 +18,10 @@ struct RobotControl {
 
 inline double clampd(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
+// ctrl clipped to [-1, 1] (actuator_ctrlrange); a NaN control acts as 0
 inline RobotControl robot_control(const RobotModel& m, double u0, double u1) {
-  u0 = clampd(u0, -1.0, 1.0);
-  u1 = clampd(u1, -1.0, 1.0);
+  u0 = clampd(u0 == u0 ? u0 : 0.0, -1.0, 1.0);
+  u1 = clampd(u1 == u1 ? u1 : 0.0, -1.0, 1.0);
   return {m.thrust_gear * clampd(u0, -m.thrust_force_limit, m.thrust_force_limit), u1};
 }
 

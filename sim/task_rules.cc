@@ -62,6 +62,10 @@ void reset_world(const TaskParams& p, uint64_t seed, int world_index, uint32_t e
   w.rng_draws = rng.blocks_used();
   w.steps = 0;
   w.buttons_timer = 0;
+  reset_reward_baselines(p, w);
+}
+
+void reset_reward_baselines(const TaskParams& p, World& w) {
   w.last_dist_goal = goal_baseline(p, w);
   w.last_dist_box = robot_box_distance(p, w);
   w.last_box_goal = box_goal_distance(p, w);
@@ -184,7 +188,7 @@ bool on_goal_met(const TaskParams& p, uint64_t seed, int world_index, World& w) 
   return ok;
 }
 
-StepResult step_world(const TaskParams& p, uint64_t seed, int world_index, World& w, float u0, float u1) {
+StepResult step_world(const TaskParams& p, uint64_t seed, int world_index, World& w, double u0, double u1) {
   StepResult out;
   step_physics(p, w, u0, u1);
   out.reward = dense_reward(p, w);

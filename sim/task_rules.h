@@ -50,7 +50,11 @@ bool goal_met(const TaskParams& params, const World& world);
 bool on_goal_met(const TaskParams& params, uint64_t seed, int world_index, World& world);
 
 // one complete env step of SPEC §1.4 (without the auto-reset)
-StepResult step_world(const TaskParams& params, uint64_t seed, int world_index, World& world, float u0, float u1);
+StepResult step_world(const TaskParams& params, uint64_t seed, int world_index, World& world, double u0, double u1);
+
+// recomputes the reward baselines (last distances) from the current positions, as a reset does;
+// for scenes set up by hand (replay --robot / --box)
+void reset_reward_baselines(const TaskParams& params, World& world);
 
 // the 92-float observation of SPEC §2
 void observe_world(const TaskParams& params, const World& world, float* obs);

@@ -9,6 +9,8 @@
 
 namespace ir2l::sim {
 
+// lanes per SIMD block; every world array is padded to a multiple of it
+inline constexpr int kBlock = 16;
 inline constexpr int kMaxButtons = 4;
 inline constexpr int kMaxHazards = 32;
 
@@ -25,7 +27,8 @@ struct WorldState {
   AlignedVector<float> acc_fwd, acc_left;
   // box: centre pose and velocities
   AlignedVector<float> box_x, box_y, box_yaw, box_vx, box_vy, box_wz;
-  // goal centre, buttons (button-major: button_x[b * stride + w]), hazards (hazard-major)
+  // goal centre; buttons and hazards block-interleaved (one block's objects contiguous, so the
+  // batch step streams them): element (object k, world w) at object_index(k, w, count)
   AlignedVector<float> goal_x, goal_y;
   AlignedVector<float> button_x, button_y;
   AlignedVector<float> hazard_x, hazard_y;
@@ -37,6 +40,13 @@ struct WorldState {
   AlignedVector<int32_t> steps;          // env steps in this episode
   AlignedVector<uint32_t> episode;       // episode counter of this world (RNG key)
   AlignedVector<uint32_t> rng_draws;     // layout-stream blocks consumed this episode
+
+  static size_t object_index(int k, int w, int count) {
+    return (static_cast<size_t>(w / kBlock) * static_cast<size_t>(count) + static_cast<size_t>(k)) * kBlock +
+           static_cast<size_t>(w % kBlock);
+  }
+  size_t button_index(int b, int w) const { return object_index(b, w, num_buttons); }
+  size_t hazard_index(int k, int w) const { return object_index(k, w, num_hazards); }
 
   void resize(int worlds, int padded, int buttons, int hazards);
   // FNV-1a over every field's bytes for the first num_worlds worlds (determinism tests)

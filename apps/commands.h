@@ -1,0 +1,22 @@
+// The subcommands of `ir2l`. Each registers its options on the app and runs through run_command,
+// which turns any error into one line on stderr and exit code 2.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <string>
+
+#include "sim/task_params.h"
+
+namespace ir2l::apps {
+
+void add_replay_command(CLI::App& app);
+void add_rollout_command(CLI::App& app);
+
+// runs `body`; prints "ir2l <name>: <what>" and exits 2 on any exception
+void run_command(const std::string& name, const std::function<void()>& body);
+
+// task from --task NAME or --preset FILE (the preset wins)
+sim::TaskParams resolve_task(const std::string& task_name, const std::string& preset_path);
+
+}  // namespace ir2l::apps

@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Sets up (apt-get), builds the Release binaries and runs a short demo of the main job.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+cmake -S . -B build/release -DCMAKE_BUILD_TYPE=Release -DIR2L_BUILD_TESTS=OFF -DIR2L_BUILD_BENCH=OFF > /dev/null
+cmake --build build/release -j"$(nproc)" --target ir2l
+ir2l=build/release/apps/ir2l
+mkdir -p runs/demo
+
+echo "== 16,384 worlds of each task with a random policy (throughput on this machine)"
+for task in goal buttons push; do
+  "$ir2l" rollout --task "$task" --worlds 16384 --steps 200
+done
+
+echo "== replay: one Task Goal world driven by 100 full-thrust steps"
+for i in $(seq 100); do echo "1,0"; done > runs/demo/actions.csv
+"$ir2l" replay --task goal --actions runs/demo/actions.csv --out runs/demo/trajectory.csv --overwrite
+echo "wrote runs/demo/trajectory.csv ($(wc -l < runs/demo/trajectory.csv) lines): robot x after 100 steps =" \
+  "$(tail -1 runs/demo/trajectory.csv | cut -d, -f2) m"

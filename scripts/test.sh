@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Sets up (apt-get), builds and runs the whole test suite:
+#   1. Release (-O3 -march=native, the fast paths), 2. the portable scalar build
+#   (IR2L_FORCE_SCALAR), 3. AddressSanitizer + UndefinedBehaviorSanitizer.
+# Usage: scripts/test.sh [--quick]   (--quick: the Release build only)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+
+jobs=$(nproc)
+quick=0
+[ "${1:-}" = "--quick" ] && quick=1
+
+run_suite() {  # name, cmake options...
+  local name=$1; shift
+  echo "== test: $name build"
+  cmake -S . -B "build/$name" -DIR2L_BUILD_BENCH=OFF "$@" > "build/$name.configure.log" 2>&1 \
+    || { cat "build/$name.configure.log"; exit 1; }
+  cmake --build "build/$name" -j"$jobs"
+  ctest --test-dir "build/$name" --output-on-failure -j"$jobs" --timeout 600
+}
+
+mkdir -p build
+run_suite release -DCMAKE_BUILD_TYPE=Release
+if [ "$quick" = 0 ]; then
+  run_suite scalar -DCMAKE_BUILD_TYPE=Release -DIR2L_FORCE_SCALAR=ON -DIR2L_NATIVE=OFF
+  run_suite sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DIR2L_SANITIZE=ON
+fi
+echo "== all test builds passed"
