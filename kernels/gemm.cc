@@ -127,7 +127,7 @@ inline void micro_kernel(int kc, const float* __restrict ap, const float* __rest
 }
 
 struct Scratch {
-  AlignedVector<float> a, b;
+  AlignedVector<float> a, b, c;
 };
 
 Scratch& scratch() {
@@ -140,45 +140,93 @@ void run_task(const GemmArgs& g, int m0, int m1, int n0, int cols) {
   Scratch& s = scratch();
   const int kc_max = std::min(kKC, g.K);
   const std::size_t need_b = static_cast<std::size_t>(kc_max) * kNC;
-  const std::size_t need_a = static_cast<std::size_t>(kc_max) * kMR;
   if (s.b.size() < need_b) s.b.resize(need_b);
-  if (s.a.size() < need_a) s.a.resize(need_a);
+  const int mpad = (g.M + kMR - 1) / kMR * kMR;
   const int panels = (cols + kNR - 1) / kNR;
+  // A wide C (large ldc) puts the micro-kernel's rows 4 KiB-aliased in L1 and on many pages: the
+  // task then works on a compact copy of its C block (ld = NC + 16) and writes it back at the end.
+  const bool staged = g.ldc > kNC + 64;
+  const int ldt = kNC + 16;
+  float* cbase = g.C + static_cast<long>(m0) * g.ldc + n0;
+  int ldc = g.ldc;
+  if (staged) {
+    const std::size_t need_c = static_cast<std::size_t>(m1 - m0) * ldt;
+    if (s.c.size() < need_c) s.c.resize(need_c);
+    if (g.accumulate)
+      for (int r = 0; r < m1 - m0; ++r)
+        std::copy(cbase + static_cast<long>(r) * g.ldc, cbase + static_cast<long>(r) * g.ldc + cols,
+                  s.c.data() + static_cast<long>(r) * ldt);
+    cbase = s.c.data();
+    ldc = ldt;
+  }
   for (int k0 = 0; k0 < g.K; k0 += kKC) {
     const int kc = std::min(kKC, g.K - k0);
     const bool first = k0 == 0 && !g.accumulate;
     const bool last = k0 + kc == g.K;
     pack_b(g, k0, kc, n0, cols, s.b.data());
-    for (int m = m0; m < m1; m += kMR) {
-      const int rows = std::min(kMR, m1 - m);
-      pack_a(g, m, rows, k0, kc, s.a.data());
-      const float* bias = (first && g.bias != nullptr) ? g.bias + m : nullptr;
-      for (int p = 0; p < panels; ++p) {
-        const int pc = std::min(kNR, cols - p * kNR);
-        micro_kernel(kc, s.a.data(), s.b.data() + static_cast<long>(p) * kc * kNR,
-                     g.C + static_cast<long>(m) * g.ldc + n0 + p * kNR, g.ldc, rows, pc, bias,
+    // B micro-panel (kc x NR, 32 KiB) stays in L1 while the packed A panels stream past it
+    for (int p = 0; p < panels; ++p) {
+      const int pc = std::min(kNR, cols - p * kNR);
+      const float* bp = s.b.data() + static_cast<long>(p) * kc * kNR;
+      for (int m = m0; m < m1; m += kMR) {
+        const int rows = std::min(kMR, m1 - m);
+        const float* ap = g.packed_a + static_cast<long>(k0) * mpad + static_cast<long>(m / kMR) * kc * kMR;
+        const float* bias = (first && g.bias != nullptr) ? g.bias + m : nullptr;
+        micro_kernel(kc, ap, bp, cbase + static_cast<long>(m - m0) * ldc + p * kNR, ldc, rows, pc, bias,
                      first, last, g.act);
       }
     }
   }
+  if (staged)
+    for (int r = 0; r < m1 - m0; ++r)
+      std::copy(s.c.data() + static_cast<long>(r) * ldt, s.c.data() + static_cast<long>(r) * ldt + cols,
+                g.C + static_cast<long>(m0 + r) * g.ldc + n0);
 }
 
 }  // namespace
+
+std::size_t packed_a_size(int M, int K) {
+  return static_cast<std::size_t>((M + kMR - 1) / kMR * kMR) * static_cast<std::size_t>(K);
+}
+
+// layout: K blocks of KC; inside one, the M blocks of MR rows, each [kc][MR]
+void pack_a_matrix(const GemmArgs& g, float* out, bool parallel) {
+  require_ptr(out, "pack_a_matrix", "out");
+  const int n_mb = (g.M + kMR - 1) / kMR, n_kb = (g.K + kKC - 1) / kKC;
+  const int mpad = n_mb * kMR;
+  const int jobs = n_mb * n_kb;
+#pragma omp parallel for schedule(static) if (parallel && jobs > 8)
+  for (int j = 0; j < jobs; ++j) {
+    const int kb = j / n_mb, mb = j % n_mb;
+    const int k0 = kb * kKC, kc = std::min(kKC, g.K - k0), m = mb * kMR;
+    pack_a(g, m, std::min(kMR, g.M - m), k0, kc, out + static_cast<long>(k0) * mpad + static_cast<long>(mb) * kc * kMR);
+  }
+}
 
 void check_gemm(const GemmArgs& g, const char* fn) {
   require_positive(g.M, fn, "M (output rows)");
   require_positive(g.N, fn, "N (output columns)");
   require_positive(g.K, fn, "K (inner dimension)");
-  if (!g.trans_a) require_matrix(g.A, g.M, g.K, g.lda, fn, "A");
-  else require_matrix(g.A, g.K, g.M, g.lda, fn, "A (transposed)");
+  if (g.packed_a == nullptr) {
+    if (!g.trans_a) require_matrix(g.A, g.M, g.K, g.lda, fn, "A");
+    else require_matrix(g.A, g.K, g.M, g.lda, fn, "A (transposed)");
+  }
   if (!g.trans_b) require_matrix(g.B, g.K, g.N, g.ldb, fn, "B");
   else require_matrix(g.B, g.N, g.K, g.ldb, fn, "B (transposed)");
   require_matrix(g.C, g.M, g.N, g.ldc, fn, "C");
   require(!(g.accumulate && g.bias != nullptr), fn, "bias must be null when accumulating");
 }
 
-void gemm(const GemmArgs& g, bool parallel) {
-  check_gemm(g, "gemm");
+void gemm(const GemmArgs& g_in, bool parallel) {
+  check_gemm(g_in, "gemm");
+  GemmArgs g = g_in;
+  if (g.packed_a == nullptr) {
+    Scratch& s = scratch();  // the calling thread's buffer, shared read-only with the team below
+    const std::size_t need = packed_a_size(g.M, g.K);
+    if (s.a.size() < need) s.a.resize(need);
+    pack_a_matrix(g, s.a.data(), parallel);
+    g.packed_a = s.a.data();
+  }
   const int n_tiles = (g.N + kNC - 1) / kNC;
   const int n_mblocks = (g.M + kMR - 1) / kMR;
   // the task grid only balances load; results do not depend on it

@@ -14,6 +14,8 @@
 // Plain twin (gemm_plain): Eigen products on mapped matrices, then std::tanh.
 #pragma once
 
+#include <cstddef>
+
 #include "kernels/activation.h"
 
 namespace ir2l::kernels {
@@ -30,10 +32,17 @@ struct GemmArgs {
   const float* bias = nullptr;
   Activation act = Activation::kIdentity;
   bool accumulate = false;
+  // optional: op(A) already packed by pack_a_matrix (then A/lda are not read)
+  const float* packed_a = nullptr;
 };
 
 void gemm(const GemmArgs& g, bool parallel = true);
 void gemm_plain(const GemmArgs& g);
+
+// op(A) packed into micro-kernel panels once, for reuse across calls / tiles (e.g. a layer's W in
+// tower inference). gemm packs A itself when GemmArgs::packed_a is null.
+std::size_t packed_a_size(int M, int K);
+void pack_a_matrix(const GemmArgs& g, float* out, bool parallel = true);
 
 // checks shapes and pointers; throws std::invalid_argument naming `fn` and the argument
 void check_gemm(const GemmArgs& g, const char* fn);

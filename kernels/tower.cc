@@ -6,6 +6,7 @@
 
 #include "kernels/check.h"
 #include "kernels/dense.h"
+#include "kernels/gemm.h"
 
 namespace ir2l::kernels {
 namespace {
@@ -81,6 +82,25 @@ void tower_infer(const Mlp& net, const float* X, int ldx, int N, float* Y, int l
   check_io("tower_infer", net, X, ldx, N, Y, ldy);
   const int tiles = (N + kTowerTile - 1) / kTowerTile;
   const int L = net.num_layers();
+  // every layer's W packed once for all tiles (the calling thread's buffers)
+  thread_local std::vector<AlignedVector<float>> packed;
+  if (packed.size() < static_cast<std::size_t>(L)) packed.resize(static_cast<std::size_t>(L));
+  std::vector<GemmArgs> layer_args(static_cast<std::size_t>(L));
+  for (int l = 0; l < L; ++l) {
+    const LayerLayout& lay = net.layer(l);
+    GemmArgs& g = layer_args[static_cast<std::size_t>(l)];
+    g.M = lay.out;
+    g.K = lay.in;
+    g.A = net.W(l);
+    g.lda = lay.in;
+    g.bias = net.b(l);
+    g.act = lay.act;
+    AlignedVector<float>& buf = packed[static_cast<std::size_t>(l)];
+    const std::size_t need = packed_a_size(g.M, g.K);
+    if (buf.size() < need) buf.resize(need);
+    pack_a_matrix(g, buf.data(), true);
+    g.packed_a = buf.data();
+  }
 #pragma omp parallel if (tiles > 1)
   {
     thread_local AlignedVector<float> buf[2];
@@ -94,11 +114,15 @@ void tower_infer(const Mlp& net, const float* X, int ldx, int N, float* Y, int l
       const float* in = X + n0;
       int ldin = ldx;
       for (int l = 0; l < L; ++l) {
-        const LayerLayout& lay = net.layer(l);
         float* out = l + 1 == L ? Y + n0 : buf[l % 2].data();
         const int ldout = l + 1 == L ? ldy : kTowerTile;
-        dense_forward_serial(net.W(l), net.b(l), DenseShape{lay.in, lay.out, n}, in, ldin, out, ldout,
-                             lay.act);
+        GemmArgs g = layer_args[static_cast<std::size_t>(l)];
+        g.N = n;
+        g.B = in;
+        g.ldb = ldin;
+        g.C = out;
+        g.ldc = ldout;
+        gemm(g, false);
         in = out;
         ldin = ldout;
       }

@@ -259,7 +259,8 @@ void BatchEnv::step_fast(const float* actions, const StepOutput& out) {
           flag[i] |= dx * dx + dy * dy < near_button2;
         }
       }
-      int any_flag = 0;
+      int32_t any_flag = 0;
+#pragma omp simd reduction(| : any_flag)
       for (int i = 0; i < B; ++i) any_flag |= flag[i];
       if (!any_flag) {
         for (int i = 0; i < B; ++i) sc.contact_dvx[i] = sc.contact_dvy[i] = 0;

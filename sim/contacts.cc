@@ -16,7 +16,9 @@
 // contact that pushes the box into a button gets shock propagation (box frozen in an extra pass).
 // Box floor friction (step_box): first an exact stick test (the least-norm stopping impulses all
 // within their friction disks -> velocity 0), else Gauss-Seidel over the 20 footprint points with
-// each point's impulse opposing its slip, clamped to mu m g h / 20.
+// each point's impulse opposing its slip, clamped to mu m g h / 20; the sweeps stop early once one
+// changes no impulse by more than 1e-5 of the clamp (converged to round-off). The contact solver's
+// velocity passes stop early at an exact fixed point (a pass that changes nothing).
 #include "sim/contacts.h"
 
 #include <algorithm>
@@ -200,8 +202,8 @@ int obb_obb(const Obb& a, const Obb& b, float margin, Raw* out) {
 
 // ---- shapes of the bodies ---------------------------------------------------------------------------
 
-Obb nose_obb(const RobotModel& rm, const RobotBody& r) {
-  const float co = std::cos(r.yaw), s = std::sin(r.yaw);
+// co, s: cos and sin of the robot yaw
+Obb nose_obb(const RobotModel& rm, const RobotBody& r, float co, float s) {
   Obb o;
   o.ux = v2(co, s);
   o.uy = v2(-s, co);
@@ -240,14 +242,14 @@ inline bool within(float dx, float dy, float r) { return dx * dx + dy * dy <= r 
 // the robot's inverse mass matrix about its origin (closed form via the yaw Schur complement)
 struct RobotInverse {
   float m_inv, s, co, a_over_m, i_eff_inv;
-  RobotInverse(const RobotModel& rm, float yaw) {
+  RobotInverse(const RobotModel& rm, float sin_yaw, float cos_yaw) {
     // the model's fields may be double or float: combine in double, store float
     const double m = static_cast<double>(rm.mass_kg);
     const double a = m * static_cast<double>(rm.com_offset_m);
     const double i_o = static_cast<double>(rm.yaw_inertia_origin_kgm2);
     m_inv = static_cast<float>(1.0 / m);
-    s = std::sin(yaw);
-    co = std::cos(yaw);
+    s = sin_yaw;
+    co = cos_yaw;
     a_over_m = static_cast<float>(a / m);
     i_eff_inv = static_cast<float>(1.0 / (i_o - a * a / m));
   }
@@ -318,9 +320,11 @@ bool solve_row(const Row& row, int a, int b, float vel[2][3], float target, floa
 
 // ---- public ---------------------------------------------------------------------------------------------
 
-int collect_contacts(const RobotModel& robot_model, const BoxModel& box_model,
-                     const RobotBody& robot, const BoxBody& box, const Vec2* buttons,
-                     int num_buttons, float button_radius_m, ContactPoint* out, int max_out) {
+namespace {
+// collect_contacts with the robot yaw's cos and sin given (resolve_contacts reuses them)
+int collect_impl(const RobotModel& robot_model, const BoxModel& box_model, const RobotBody& robot,
+                 float robot_co, float robot_s, const BoxBody& box, const Vec2* buttons,
+                 int num_buttons, float button_radius_m, ContactPoint* out, int max_out) {
   const float margin = kContactSlopM;
   const float r_reach = robot_reach(robot_model), b_reach = box_reach(box_model);
   const Vec2 ro = v2(robot.x, robot.y), bo = v2(box.x, box.y);
@@ -331,7 +335,7 @@ int collect_contacts(const RobotModel& robot_model, const BoxModel& box_model,
       out[count++] = ContactPoint{pair, button, r[k].p.x, r[k].p.y, r[k].n.x, r[k].n.y, r[k].depth};
     }
   };
-  const Obb nose = nose_obb(robot_model, robot);
+  const Obb nose = nose_obb(robot_model, robot, robot_co, robot_s);
   Obb squares[5];
   bool squares_ready = false;
   // robot - box
@@ -373,6 +377,14 @@ int collect_contacts(const RobotModel& robot_model, const BoxModel& box_model,
   }
   return count;
 }
+}  // namespace
+
+int collect_contacts(const RobotModel& robot_model, const BoxModel& box_model,
+                     const RobotBody& robot, const BoxBody& box, const Vec2* buttons,
+                     int num_buttons, float button_radius_m, ContactPoint* out, int max_out) {
+  return collect_impl(robot_model, box_model, robot, std::cos(robot.yaw), std::sin(robot.yaw), box,
+                      buttons, num_buttons, button_radius_m, out, max_out);
+}
 
 bool contacts_possible(const RobotModel& robot_model, const BoxModel& box_model,
                        const RobotBody& robot, const BoxBody& box, const Vec2* buttons,
@@ -398,12 +410,13 @@ void resolve_contacts(const RobotModel& robot_model, const BoxModel& box_model, 
                       BoxBody& box, const Vec2* buttons, int num_buttons, float button_radius_m,
                       float h_s, ContactResult* result) {
   if (result) *result = ContactResult{};
-  ContactPoint points[kMaxContacts];
-  const int count = collect_contacts(robot_model, box_model, robot, box, buttons, num_buttons,
-                                     button_radius_m, points, kMaxContacts);
+  const float robot_co = std::cos(robot.yaw), robot_s = std::sin(robot.yaw);  // once per call
+  ContactPoint points[kMaxContacts];  // not value-initialised: only the first count are read
+  const int count = collect_impl(robot_model, box_model, robot, robot_co, robot_s, box, buttons,
+                                 num_buttons, button_radius_m, points, kMaxContacts);
   if (count == 0) return;
 
-  const RobotInverse ri(robot_model, robot.yaw);
+  const RobotInverse ri(robot_model, robot_s, robot_co);
   const float box_m_inv = 1.0f / f32(box_model.mass_kg);
   const float box_i_inv = 1.0f / f32(box_model.yaw_inertia_kgm2);
   const float robot_m_inv = static_cast<float>(1.0 / static_cast<double>(robot_model.mass_kg));
@@ -549,7 +562,7 @@ void step_box(const BoxModel& box_model, float gravity_m_s2, BoxBody& box, float
   // velocity in the box frame (the footprint points are constant there); one sin/cos per call
   const float co = std::cos(box.yaw), s = std::sin(box.yaw);
   float vx = co * box.vx + s * box.vy, vy = -s * box.vx + co * box.vy, w = box.wz;
-  // the 20 footprint corners (box frame) and their lever arms scaled by 1/I
+  // the 20 footprint corners (box frame)
   float px[20], py[20];
   {
     const float h = box_model.half_size_m, o = box_model.column_offset_m,
@@ -586,9 +599,7 @@ void step_box(const BoxModel& box_model, float gravity_m_s2, BoxBody& box, float
   }
   // 2) sliding: Gauss-Seidel over the points; each point's accumulated impulse is pushed against
   //    its current slip (the impulse that zeroes the slip along its direction) and clamped to the
-  //    friction disk, so it converges to the maximum-dissipation impulses (the post-friction
-  //    velocity is the unique minimiser of a strictly convex problem, so where the sweeps have
-  //    converged the start and the sweep count only matter at round-off level).
+  //    friction disk, so it converges to the maximum-dissipation impulses
   float acc_x[20], acc_y[20];
   for (int i = 0; i < 20; ++i) acc_x[i] = acc_y[i] = 0.0f;
   // a sweep whose largest impulse change is below this is converged to round-off (the sweeps
@@ -641,7 +652,8 @@ bool robot_touches_button(const RobotModel& robot_model, const RobotBody& robot,
   const float reach = robot_model.sphere_radius_m + button_radius_m + kContactSlopM;
   if (within(button.x - robot.x, button.y - robot.y, reach)) return true;
   Raw raw;
-  return obb_circle(nose_obb(robot_model, robot), button, button_radius_m, kContactSlopM, &raw) == 1;
+  const Obb nose = nose_obb(robot_model, robot, std::cos(robot.yaw), std::sin(robot.yaw));
+  return obb_circle(nose, button, button_radius_m, kContactSlopM, &raw) == 1;
 }
 
 }  // namespace ir2l::sim

@@ -12,7 +12,10 @@ struct Placed {
   float keepout;
 };
 
-float dist(Vec2 a, Vec2 b) { return std::hypot(a.x - b.x, a.y - b.y); }
+float dist(Vec2 a, Vec2 b) {
+  const float dx = a.x - b.x, dy = a.y - b.y;
+  return std::sqrt(dx * dx + dy * dy);
+}
 
 // a point for object `index` of a group: its fixed location, else uniform in one of its rectangles
 // (area-weighted) shrunk by the keepout, else in the extents shrunk by the keepout

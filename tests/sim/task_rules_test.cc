@@ -461,23 +461,30 @@ TEST(TaskRulesButtons, PressMovesNothing) {
 }
 
 TEST(TaskRulesButtons, StillTouchingCollectsAgainWhenButtonRepeats) {
+  // robot resting against button 0, which is correct: a press; if the re-drawn correct button is
+  // button 0 again (p = 1/4) the next step is a press too, else not (over 400 worlds)
   const TaskParams p = default_task_params(Task::buttons);
-  World w = buttons_world();
-  w.x = 0.7995;
-  w.y = 1.0;
-  w.yaw = 3.14159265;
-  w.goal_button = 0;
-  int events = 0, expected = 0;
-  for (int i = 0; i < 200; ++i) {
-    const bool correct = (w.goal_button == 0);
-    expected += correct;
-    const StepResult r = step_world(p, kSeed, 3, w, 0.0f, 0.0f);
-    EXPECT_EQ(r.goal_met, correct) << "step " << i;
-    events += r.goal_met;
+  constexpr int kWorlds = 400;
+  int repeats = 0;
+  for (int wi = 0; wi < kWorlds; ++wi) {
+    World w = buttons_world();
+    w.x = 0.7995;
+    w.y = 1.0;
+    w.yaw = 3.14159265;
+    w.goal_button = 0;
+    const StepResult first = step_world(p, kSeed, wi, w, 0.0f, 0.0f);
+    ASSERT_TRUE(first.goal_met) << "world " << wi;
+    const bool again = (w.goal_button == 0);
+    repeats += again;
+    const float baseline = w.last_dist_goal;  // distance to the origin (quirk)
+    const StepResult second = step_world(p, kSeed, wi, w, 0.0f, 0.0f);
+    EXPECT_EQ(second.goal_met, again) << "world " << wi;
+    const Vec2 b = buttons_world().buttons[0];
+    const float dense = baseline - (again ? dist_xy(rx(w), ry(w), b.x, b.y) : w.last_dist_goal);
+    EXPECT_NEAR(second.reward, dense + (again ? 1.0f : 0.0f), 1e-5f) << "world " << wi;
   }
-  EXPECT_EQ(events, expected);
-  EXPECT_GT(events, 20);  // ~1/4 of the steps
-  EXPECT_LT(events, 120);
+  // sd sqrt(400 * 3/16) = 8.7
+  EXPECT_NEAR(repeats, kWorlds / 4, 45);
 }
 
 // ---- §1.6 push task ----------------------------------------------------------------------------
@@ -591,6 +598,33 @@ TEST(TaskRulesPush, GoalEventBoxStaysGoalRespawnsInRectangle) {
     ASSERT_TRUE(on_goal_met(p, kSeed, 5, w));
   }
   EXPECT_EQ(w.box.x, 3.5f);
+}
+
+TEST(TaskRulesReset, BaselinesAreTheStartDistances) {
+  // after a reset nothing has moved: the first dense reward of a motionless robot is 0 in Goal and
+  // Push (in Buttons it is the origin quirk's dist_to_origin - dist_to_button)
+  for (Task t : {Task::goal, Task::push, Task::buttons}) {
+    const TaskParams p = default_task_params(t);
+    for (uint32_t ep = 0; ep < 10; ++ep) {
+      World w;
+      reset_world(p, kSeed, 1, ep, w);
+      if (t == Task::push) {
+        EXPECT_NEAR(w.last_dist_box, d3(w.x, w.y, 0.1, w.box.x, w.box.y, 0.2), 1e-5);
+        EXPECT_NEAR(w.last_box_goal, d3(w.box.x, w.box.y, 0.2, w.goal.x, w.goal.y, 0.16), 1e-5);
+      }
+      if (t == Task::goal) {
+        EXPECT_NEAR(w.last_dist_goal, dist_xy(rx(w), ry(w), w.goal.x, w.goal.y), 1e-6f);
+      }
+      World v = w;
+      const float r = dense_reward(p, v);
+      if (t == Task::buttons) {
+        const Vec2 b = w.buttons[w.goal_button];
+        EXPECT_NEAR(r, std::hypot(rx(w), ry(w)) - dist_xy(rx(w), ry(w), b.x, b.y), 1e-5f);
+      } else {
+        EXPECT_NEAR(r, 0.0f, 1e-6f) << task_name(t);
+      }
+    }
+  }
 }
 
 // ---- §1.1 / §1.4 episode end and step order ----------------------------------------------------
