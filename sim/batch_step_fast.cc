@@ -158,6 +158,25 @@ inline void select_button(float* tx, float* ty, const float* button_x, const flo
   }
 }
 
+template <class T>
+inline void prefetch_lanes(const AlignedVector<T>& v, size_t offset, size_t count) {
+  const char* p = reinterpret_cast<const char*>(v.data() + offset);
+  for (size_t line = 0; line < count * sizeof(T); line += 64) __builtin_prefetch(p + line, 1, 3);
+}
+
+inline void prefetch_block(const WorldState& st, int w0) {
+  const auto o = static_cast<size_t>(w0);
+  for (const auto* v : {&st.x, &st.y, &st.yaw, &st.vx, &st.vy, &st.wz}) prefetch_lanes(*v, o, B);
+  for (const auto* v : {&st.acc_fwd, &st.acc_left, &st.box_x, &st.box_y, &st.box_yaw, &st.box_vx, &st.box_vy,
+                        &st.box_wz, &st.goal_x, &st.goal_y, &st.last_dist_goal, &st.last_dist_box, &st.last_box_goal})
+    prefetch_lanes(*v, o, B);
+  for (const auto* v : {&st.goal_button, &st.buttons_timer, &st.steps}) prefetch_lanes(*v, o, B);
+  prefetch_lanes(st.button_x, st.button_index(0, w0), static_cast<size_t>(st.num_buttons) * B);
+  prefetch_lanes(st.button_y, st.button_index(0, w0), static_cast<size_t>(st.num_buttons) * B);
+  prefetch_lanes(st.hazard_x, st.hazard_index(0, w0), static_cast<size_t>(st.num_hazards) * B);
+  prefetch_lanes(st.hazard_y, st.hazard_index(0, w0), static_cast<size_t>(st.num_hazards) * B);
+}
+
 }  // namespace
 
 void BatchEnv::step_fast(const float* actions, const StepOutput& out) {
@@ -183,6 +202,9 @@ void BatchEnv::step_fast(const float* actions, const StepOutput& out) {
   for (int blk = 0; blk < blocks; ++blk) {
     Scratch sc;
     const int w0 = blk * B;
+    // a block touches ~40 state arrays, too many streams for the hardware prefetcher: fetch the
+    // next block's lines while this one computes
+    if (blk + 1 < blocks) prefetch_block(st, (blk + 1) * B);
     double* __restrict x = at(st.x, w0);
     double* __restrict y = at(st.y, w0);
     double* __restrict yaw = at(st.yaw, w0);
