@@ -3,9 +3,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-cmake -S . -B build/release -DCMAKE_BUILD_TYPE=Release -DIR2L_BUILD_TESTS=OFF -DIR2L_BUILD_BENCH=OFF > /dev/null
-cmake --build build/release -j"$(nproc)" --target ir2l
-ir2l=build/release/apps/ir2l
+cmake -S . -B build/demo -DCMAKE_BUILD_TYPE=Release -DIR2L_BUILD_TESTS=OFF -DIR2L_BUILD_BENCH=OFF > /dev/null
+cmake --build build/demo -j"$(nproc)" --target ir2l
+ir2l=build/demo/apps/ir2l
 mkdir -p runs/demo
 
 echo "== 16,384 worlds of each task with a random policy (throughput on this machine)"

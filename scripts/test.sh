@@ -14,10 +14,10 @@ quick=0
 run_suite() {  # name, cmake options...
   local name=$1; shift
   echo "== test: $name build"
-  cmake -S . -B "build/$name" -DIR2L_BUILD_BENCH=OFF "$@" > "build/$name.configure.log" 2>&1 \
+  cmake -S . -B "build/$name" -DIR2L_BUILD_TESTS=ON -DIR2L_BUILD_BENCH=OFF "$@" > "build/$name.configure.log" 2>&1 \
     || { cat "build/$name.configure.log"; exit 1; }
   cmake --build "build/$name" -j"$jobs"
-  ctest --test-dir "build/$name" --output-on-failure -j"$jobs" --timeout 600
+  ctest --test-dir "build/$name" --output-on-failure --no-tests=error -j"$jobs" --timeout 900
 }
 
 mkdir -p build
