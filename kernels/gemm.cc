@@ -23,19 +23,71 @@ constexpr int kMR = 6, kNV = 2;
 constexpr int kMR = 4, kNV = 4;
 #endif
 constexpr int kNR = kNV * kVW;          // columns per micro-panel
-constexpr int kKC = 256;                // K block
+// K blocking: a K up to kKFull is accumulated whole in registers (one pass, C written once with the
+// bias and activation fused); longer reductions (dW over the batch) run in blocks of kKC.
+constexpr int kKFull = 1024;
+constexpr int kKC = 512;
+inline int k_block(int K) { return K <= kKFull ? K : kKC; }
 constexpr int kPanelsPerTile = std::max(1, 128 / kNR);
 constexpr int kNC = kPanelsPerTile * kNR;  // columns per task tile
+constexpr int kPfB = 8;                    // B prefetch distance (k steps)
+
+#if defined(IR2L_KERNELS_AVX512)
+// t[j][i] = src[i * ld + j] for i < rows (zero rows past `rows`), j < 16: a 16 x 16 in-register
+// transpose (the transposing packs of dW = dZ·Xᵀ move whole cache lines instead of single floats)
+inline void transpose16(const float* src, long ld, int rows, __m512 t[16]) {
+  __m512 r[16], u[16];
+#pragma GCC unroll 16
+  for (int i = 0; i < 16; ++i) r[i] = i < rows ? _mm512_loadu_ps(src + i * ld) : _mm512_setzero_ps();
+#pragma GCC unroll 8
+  for (int i = 0; i < 16; i += 2) {
+    u[i] = _mm512_unpacklo_ps(r[i], r[i + 1]);
+    u[i + 1] = _mm512_unpackhi_ps(r[i], r[i + 1]);
+  }
+#pragma GCC unroll 4
+  for (int i = 0; i < 16; i += 4) {
+    r[i] = _mm512_shuffle_ps(u[i], u[i + 2], 0x44);
+    r[i + 1] = _mm512_shuffle_ps(u[i], u[i + 2], 0xEE);
+    r[i + 2] = _mm512_shuffle_ps(u[i + 1], u[i + 3], 0x44);
+    r[i + 3] = _mm512_shuffle_ps(u[i + 1], u[i + 3], 0xEE);
+  }
+  // r[4q + c] holds, in 128-bit lane L, column 4L + c of rows 4q..4q+3
+#pragma GCC unroll 4
+  for (int c = 0; c < 4; ++c) {
+    u[c] = _mm512_shuffle_f32x4(r[c], r[4 + c], 0x88);       // lanes L=0,2 of rows 0-3 | 4-7
+    u[4 + c] = _mm512_shuffle_f32x4(r[c], r[4 + c], 0xDD);   // lanes L=1,3
+    u[8 + c] = _mm512_shuffle_f32x4(r[8 + c], r[12 + c], 0x88);
+    u[12 + c] = _mm512_shuffle_f32x4(r[8 + c], r[12 + c], 0xDD);
+  }
+#pragma GCC unroll 4
+  for (int c = 0; c < 4; ++c) {
+    t[c] = _mm512_shuffle_f32x4(u[c], u[8 + c], 0x88);        // column c      (lane 0)
+    t[8 + c] = _mm512_shuffle_f32x4(u[c], u[8 + c], 0xDD);    // column 8 + c  (lane 2)
+    t[4 + c] = _mm512_shuffle_f32x4(u[4 + c], u[12 + c], 0x88);   // column 4 + c  (lane 1)
+    t[12 + c] = _mm512_shuffle_f32x4(u[4 + c], u[12 + c], 0xDD);  // column 12 + c (lane 3)
+  }
+}
+#endif
 
 // ap[k][r] = op(A)[m0 + r][k0 + k], zero rows past `rows`
 void pack_a(const GemmArgs& g, int m0, int rows, int k0, int kc, float* ap) {
   if (!g.trans_a) {
+    int kv = 0;
+#if defined(IR2L_KERNELS_AVX512)
+    static_assert(kMR <= 16);
+    for (; kv + 16 <= kc; kv += 16) {
+      __m512 t[16];
+      transpose16(g.A + static_cast<long>(m0) * g.lda + k0 + kv, g.lda, rows, t);
+#pragma GCC unroll 16
+      for (int j = 0; j < 16; ++j) _mm512_mask_storeu_ps(ap + (kv + j) * kMR, __mmask16((1u << kMR) - 1u), t[j]);
+    }
+#endif
     for (int r = 0; r < kMR; ++r) {
       if (r < rows) {
         const float* src = g.A + static_cast<long>(m0 + r) * g.lda + k0;
-        for (int k = 0; k < kc; ++k) ap[k * kMR + r] = src[k];
+        for (int k = kv; k < kc; ++k) ap[k * kMR + r] = src[k];
       } else {
-        for (int k = 0; k < kc; ++k) ap[k * kMR + r] = 0.0f;
+        for (int k = kv; k < kc; ++k) ap[k * kMR + r] = 0.0f;
       }
     }
   } else {
@@ -64,12 +116,24 @@ void pack_b(const GemmArgs& g, int k0, int kc, int n0, int cols, float* bp) {
         }
       }
     } else {
+      int kv = 0;
+#if defined(IR2L_KERNELS_AVX512)
+      static_assert(kNR % 16 == 0);
+      for (; kv + 16 <= kc; kv += 16) {
+        for (int c16 = 0; c16 < kNR; c16 += 16) {
+          __m512 t[16];
+          transpose16(g.B + static_cast<long>(n0 + c0 + c16) * g.ldb + k0 + kv, g.ldb, std::max(0, nc - c16), t);
+#pragma GCC unroll 16
+          for (int j = 0; j < 16; ++j) _mm512_storeu_ps(dst + (kv + j) * kNR + c16, t[j]);
+        }
+      }
+#endif
       for (int c = 0; c < kNR; ++c) {
         if (c < nc) {
           const float* src = g.B + static_cast<long>(n0 + c0 + c) * g.ldb + k0;
-          for (int k = 0; k < kc; ++k) dst[k * kNR + c] = src[k];
+          for (int k = kv; k < kc; ++k) dst[k * kNR + c] = src[k];
         } else {
-          for (int k = 0; k < kc; ++k) dst[k * kNR + c] = 0.0f;
+          for (int k = kv; k < kc; ++k) dst[k * kNR + c] = 0.0f;
         }
       }
     }
@@ -96,6 +160,9 @@ inline void micro_kernel(int kc, const float* __restrict ap, const float* __rest
         acc[r][v] = r < rows ? vload_n(c + static_cast<long>(r) * ldc + v * kVW, cols - v * kVW) : vzero();
   }
   for (int k = 0; k < kc; ++k) {
+#if !defined(IR2L_KERNELS_SCALAR)
+    __builtin_prefetch(bp + (k + kPfB) * kNR, 0, 3);
+#endif
     V b[kNV];
 #pragma GCC unroll 8
     for (int v = 0; v < kNV; ++v) b[v] = vload(bp + k * kNR + v * kVW);
@@ -138,14 +205,16 @@ Scratch& scratch() {
 // one task: rows [m0, m1) x columns [n0, n0 + cols)
 void run_task(const GemmArgs& g, int m0, int m1, int n0, int cols) {
   Scratch& s = scratch();
-  const int kc_max = std::min(kKC, g.K);
+  const int kcb = k_block(g.K);
+  const int kc_max = kcb;
   const std::size_t need_b = static_cast<std::size_t>(kc_max) * kNC;
   if (s.b.size() < need_b) s.b.resize(need_b);
   const int mpad = (g.M + kMR - 1) / kMR * kMR;
   const int panels = (cols + kNR - 1) / kNR;
   // A wide C (large ldc) puts the micro-kernel's rows 4 KiB-aliased in L1 and on many pages: the
   // task then works on a compact copy of its C block (ld = NC + 16) and writes it back at the end.
-  const bool staged = g.ldc > kNC + 64;
+  // (only when C is revisited, i.e. with several K blocks; a single pass writes C once)
+  const bool staged = g.K > kcb && g.ldc > kNC + 64;
   const int ldt = kNC + 16;
   float* cbase = g.C + static_cast<long>(m0) * g.ldc + n0;
   int ldc = g.ldc;
@@ -159,19 +228,19 @@ void run_task(const GemmArgs& g, int m0, int m1, int n0, int cols) {
     cbase = s.c.data();
     ldc = ldt;
   }
-  for (int k0 = 0; k0 < g.K; k0 += kKC) {
-    const int kc = std::min(kKC, g.K - k0);
+  for (int k0 = 0; k0 < g.K; k0 += kcb) {
+    const int kc = std::min(kcb, g.K - k0);
     const bool first = k0 == 0 && !g.accumulate;
     const bool last = k0 + kc == g.K;
     pack_b(g, k0, kc, n0, cols, s.b.data());
-    // B micro-panel (kc x NR, 32 KiB) stays in L1 while the packed A panels stream past it
-    for (int p = 0; p < panels; ++p) {
-      const int pc = std::min(kNR, cols - p * kNR);
-      const float* bp = s.b.data() + static_cast<long>(p) * kc * kNR;
-      for (int m = m0; m < m1; m += kMR) {
-        const int rows = std::min(kMR, m1 - m);
-        const float* ap = g.packed_a + static_cast<long>(k0) * mpad + static_cast<long>(m / kMR) * kc * kMR;
-        const float* bias = (first && g.bias != nullptr) ? g.bias + m : nullptr;
+    // one A panel (MR x kc) against every B micro-panel of the tile (the packed tile stays in L2)
+    for (int m = m0; m < m1; m += kMR) {
+      const int rows = std::min(kMR, m1 - m);
+      const float* ap = g.packed_a + static_cast<long>(k0) * mpad + static_cast<long>(m / kMR) * kc * kMR;
+      const float* bias = (first && g.bias != nullptr) ? g.bias + m : nullptr;
+      for (int p = 0; p < panels; ++p) {
+        const int pc = std::min(kNR, cols - p * kNR);
+        const float* bp = s.b.data() + static_cast<long>(p) * kc * kNR;
         micro_kernel(kc, ap, bp, cbase + static_cast<long>(m - m0) * ldc + p * kNR, ldc, rows, pc, bias,
                      first, last, g.act);
       }
@@ -189,16 +258,17 @@ std::size_t packed_a_size(int M, int K) {
   return static_cast<std::size_t>((M + kMR - 1) / kMR * kMR) * static_cast<std::size_t>(K);
 }
 
-// layout: K blocks of KC; inside one, the M blocks of MR rows, each [kc][MR]
+// layout: K blocks (k_block(K)); inside one, the M blocks of MR rows, each [kc][MR]
 void pack_a_matrix(const GemmArgs& g, float* out, bool parallel) {
   require_ptr(out, "pack_a_matrix", "out");
-  const int n_mb = (g.M + kMR - 1) / kMR, n_kb = (g.K + kKC - 1) / kKC;
+  const int kcb = k_block(g.K);
+  const int n_mb = (g.M + kMR - 1) / kMR, n_kb = (g.K + kcb - 1) / kcb;
   const int mpad = n_mb * kMR;
   const int jobs = n_mb * n_kb;
 #pragma omp parallel for schedule(static) if (parallel && jobs > 8)
   for (int j = 0; j < jobs; ++j) {
     const int kb = j / n_mb, mb = j % n_mb;
-    const int k0 = kb * kKC, kc = std::min(kKC, g.K - k0), m = mb * kMR;
+    const int k0 = kb * kcb, kc = std::min(kcb, g.K - k0), m = mb * kMR;
     pack_a(g, m, std::min(kMR, g.M - m), k0, kc, out + static_cast<long>(k0) * mpad + static_cast<long>(mb) * kc * kMR);
   }
 }

@@ -6,8 +6,9 @@
 //   C is row-major with ldc >= Nc. bias may be null; with accumulate it must be null.
 //
 // Fast path (gemm): packed panels, a register-blocked micro-kernel (AVX-512: 12 rows x 32 columns,
-// 24 zmm accumulators; AVX2: 6 x 16; scalar: 4 x 4), cache blocking over K (KC = 256) and over the
-// columns (tiles of 128), bias and activation fused into the micro-kernel's last K block. Every
+// 24 zmm accumulators; AVX2: 6 x 16; scalar: 4 x 4); K <= 1024 accumulated whole in registers (C
+// written once), longer K in blocks of 512; column tiles of 128; bias and activation fused into the
+// micro-kernel's last K block. Every
 // element of C is produced by exactly one task with the same K order whatever the thread count, so
 // the result is bit-identical for any number of threads. `parallel` = false runs in the calling
 // thread (used inside an enclosing parallel region).

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <vector>
 
 #include "kernels/check.h"
@@ -45,6 +46,41 @@ double run_once(int threads, long iters) {
 }
 
 }  // namespace
+
+double thread_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+PeakResult measure_fma_peak_cpu(double seconds, int repeats) {
+  require_positive(repeats, "measure_fma_peak_cpu", "repeats");
+  long iters = 1 << 20;
+  for (;;) {
+    const double t0 = thread_cpu_seconds();
+    volatile float r = fma_chains(iters, 1.0f);
+    (void)r;
+    const double s = thread_cpu_seconds() - t0;
+    if (s > 0.02) {
+      iters = static_cast<long>(static_cast<double>(iters) * seconds / s) + 1;
+      break;
+    }
+    iters *= 4;
+  }
+  std::vector<double> g;
+  for (int r = 0; r < repeats; ++r) {
+    const double t0 = thread_cpu_seconds();
+    volatile float x = fma_chains(iters, 1.0f + 0.01f * static_cast<float>(r));
+    (void)x;
+    g.push_back(2.0 * kChains * kVW * static_cast<double>(iters) / (thread_cpu_seconds() - t0) / 1e9);
+  }
+  std::sort(g.begin(), g.end());
+  PeakResult p;
+  p.threads = 1;
+  p.gflops = g[g.size() / 2];
+  p.gflops_per_thread = p.gflops;
+  return p;
+}
 
 PeakResult measure_fma_peak(int threads, double seconds, int repeats) {
   require_positive(threads, "measure_fma_peak", "threads");

@@ -14,4 +14,11 @@ struct PeakResult {
 // runs for about `seconds` per repeat, `repeats` repeats, returns the median
 PeakResult measure_fma_peak(int threads, double seconds = 0.2, int repeats = 5);
 
+// the same on the calling thread only, timed with its CPU clock (CLOCK_THREAD_CPUTIME_ID): robust to
+// other processes time-sharing the core, so it is the reference for single-thread CPU-time figures
+PeakResult measure_fma_peak_cpu(double seconds = 0.2, int repeats = 5);
+
+// CPU time of the calling thread in seconds (CLOCK_THREAD_CPUTIME_ID)
+double thread_cpu_seconds();
+
 }  // namespace ir2l::kernels

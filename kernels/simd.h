@@ -42,6 +42,11 @@ inline V vadd(V a, V b) { return _mm512_add_ps(a, b); }
 inline V vsub(V a, V b) { return _mm512_sub_ps(a, b); }
 inline V vmul(V a, V b) { return _mm512_mul_ps(a, b); }
 inline V vdiv(V a, V b) { return _mm512_div_ps(a, b); }
+// 1/a to ~1 ulp: 14-bit estimate and one Newton step (no divider; |a| in normal range)
+inline V vrcp(V a) {
+  const V r = _mm512_rcp14_ps(a);
+  return _mm512_fmadd_ps(r, _mm512_fnmadd_ps(a, r, _mm512_set1_ps(1.0f)), r);
+}
 inline V vmin(V a, V b) { return _mm512_min_ps(a, b); }
 inline V vmax(V a, V b) { return _mm512_max_ps(a, b); }
 // maskz forms avoid GCC 12's -Wmaybe-uninitialized false positive on _mm512_undefined_ps
@@ -94,6 +99,7 @@ inline V vadd(V a, V b) { return _mm256_add_ps(a, b); }
 inline V vsub(V a, V b) { return _mm256_sub_ps(a, b); }
 inline V vmul(V a, V b) { return _mm256_mul_ps(a, b); }
 inline V vdiv(V a, V b) { return _mm256_div_ps(a, b); }
+inline V vrcp(V a) { return _mm256_div_ps(_mm256_set1_ps(1.0f), a); }
 inline V vmin(V a, V b) { return _mm256_min_ps(a, b); }
 inline V vmax(V a, V b) { return _mm256_max_ps(a, b); }
 inline V vsqrt(V a) { return _mm256_sqrt_ps(a); }
@@ -133,6 +139,7 @@ inline V vadd(V a, V b) { return a + b; }
 inline V vsub(V a, V b) { return a - b; }
 inline V vmul(V a, V b) { return a * b; }
 inline V vdiv(V a, V b) { return a / b; }
+inline V vrcp(V a) { return 1.0f / a; }
 inline V vmin(V a, V b) { return b < a ? b : a; }
 inline V vmax(V a, V b) { return a < b ? b : a; }
 inline V vsqrt(V a) { return std::sqrt(a); }

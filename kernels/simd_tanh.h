@@ -2,7 +2,8 @@
 //
 // tanh(x) = sign(x) * t(|x|), |x| clamped to 9 (tanh(9) rounds to 1 in float):
 //   |x| <  0.55: odd Taylor series through x^17 (truncation error < 3e-9 absolute at 0.55);
-//   |x| >= 0.55: t = 1 - 2 / (exp(2|x|) + 1), tanh >= 0.5 there so no cancellation.
+//   |x| >= 0.55: t = 1 - 2 / (exp(2|x|) + 1), tanh >= 0.5 there so no cancellation; on AVX-512 the
+//   reciprocal is rcp14 plus one Newton step (no divide: the divider's throughput dominated the epilogue).
 // exp is Cephes' expf: 2^n * p(r), r = x - n ln2 (ln2 split in two), degree-6 polynomial (~1 ulp).
 // Measured max relative error vs std::tanh over [-10, 10]: see tests/kernels/simd_tanh_test.cc and
 // kernels/README.md (about 2e-7). In the scalar build it is std::tanh itself.
@@ -34,7 +35,7 @@ inline V vtanh(V x) {
   const V ax = vmin(vabs(x), vset1(9.0f));
   // large branch
   const V e = vexp(vadd(ax, ax));
-  const V big = vsub(vset1(1.0f), vdiv(vset1(2.0f), vadd(e, vset1(1.0f))));
+  const V big = vfnma(vset1(2.0f), vrcp(vadd(e, vset1(1.0f))), vset1(1.0f));  // 1 - 2/(e+1)
   // small branch: x + x^3 * q(x^2)
   const V z = vmul(ax, ax);
   V q = vset1(6404582.0f / 10854718875.0f);

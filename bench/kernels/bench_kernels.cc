@@ -2,17 +2,21 @@
 // the three workloads of kernels/workloads.h with fast/plain ratios and % of the measured peak.
 //
 //   bench_kernels [google-benchmark flags] [--no_report] [--report_only] [--report_repeats=N]
+//   bench_kernels --cpu_report [--report_repeats=N]   single thread, thread CPU time, per kernel and
+//                                                     workload, fast beside plain, % of the CPU-time peak
 //
 // Counters: GFLOPs = flop rate (k/M/G suffixes by Google Benchmark), pct_peak = share of the FMA
 // peak measured at start-up with the same thread count (OMP_NUM_THREADS, default all cores).
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "common/aligned.h"
@@ -40,11 +44,26 @@ ir2l::AlignedVector<float> rand_vec(std::size_t n, std::uint32_t id, float lo = 
   return v;
 }
 
+struct NoSetup {
+  void operator()() const {}
+};
+template <class S, class F>
+void timed_loop(benchmark::State& st, double flops_per_iter, S&& setup, F&& f);
 // times the loop itself so that a % of peak can be reported
 template <class F>
 void timed_loop(benchmark::State& st, double flops_per_iter, F&& f) {
+  timed_loop(st, flops_per_iter, NoSetup{}, f);
+}
+// `setup` runs before every iteration, outside the timed region (timing paused)
+template <class S, class F>
+void timed_loop(benchmark::State& st, double flops_per_iter, S&& setup, F&& f) {
   double sec = 0;
   for (auto _ : st) {
+    if constexpr (!std::is_same_v<std::decay_t<S>, NoSetup>) {
+      st.PauseTiming();
+      setup();
+      st.ResumeTiming();
+    }
     const auto t0 = std::chrono::steady_clock::now();
     f();
     sec += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -99,7 +118,11 @@ void BM_DenseBackward(benchmark::State& st) {
   ir2l::AlignedVector<float> dY = G, dW(W.size()), db(static_cast<std::size_t>(H)), dX(X.size());
   const k::DenseShape s{D, H, N};
   const k::DenseGrads g{dW.data(), db.data(), dX.data(), N, false};
+  // dY is overwritten with dZ = dY (1 - Y^2): reset it every iteration (not timed), or repeated runs
+  // shrink it into denormals and measure the FP assists
   timed_loop(st, 4.0 * D * H * N, [&] {
+    dY = G;
+  }, [&] {
     if (kPlain) k::dense_backward_plain(W.data(), s, X.data(), N, Y.data(), N, dY.data(), N, k::Activation::kTanh, g);
     else k::dense_backward(W.data(), s, X.data(), N, Y.data(), N, dY.data(), N, k::Activation::kTanh, g);
     benchmark::DoNotOptimize(dW.data());
@@ -197,13 +220,99 @@ void BM_WorkloadPpo(benchmark::State& st) {
 BENCHMARK(BM_WorkloadPpo)->Name("Workload/c_ppo_update_instinct_b4096")->Arg(0)->Arg(1)->ArgName("plain")
     ->Unit(benchmark::kMillisecond);
 
+std::string loadavg() {
+  std::FILE* f = std::fopen("/proc/loadavg", "r");
+  char buf[128] = {0};
+  if (f != nullptr) {
+    if (std::fgets(buf, sizeof buf, f) == nullptr) buf[0] = 0;
+    std::fclose(f);
+  }
+  std::string s(buf);
+  while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
+  return s;
+}
+
+// ---- the CPU-time report: 1 thread, thread CPU time (robust to time-sharing) ----------------------
+// median thread-CPU seconds of `repeats` calls of f (after one warm-up); setup() runs untimed before each
+template <class S, class F>
+double cpu_median(int repeats, S&& setup, F&& f) {
+  setup();
+  f();
+  std::vector<double> t;
+  for (int i = 0; i < repeats; ++i) {
+    setup();
+    const double t0 = k::thread_cpu_seconds();
+    f();
+    t.push_back(k::thread_cpu_seconds() - t0);
+  }
+  std::sort(t.begin(), t.end());
+  return t[t.size() / 2];
+}
+
+void cpu_report(int repeats) {
+  omp_set_num_threads(1);
+  const k::PeakResult p = k::measure_fma_peak_cpu();
+  std::printf("\n==== kernels single-thread CPU-time report (isa %s, 1 thread, CLOCK_THREAD_CPUTIME_ID, medians of "
+              "%d runs, loadavg %s) ====\n",
+              k::simd::kIsa, repeats, loadavg().c_str());
+  std::printf("measured FP32 FMA peak (thread CPU time): %.1f GFLOP/s\n", p.gflops);
+  auto line = [&](const char* name, double flops, double tf, double tp) {
+    const double gf = flops / tf / 1e9, gp = flops / tp / 1e9;
+    std::printf("%-38s fast %9.3f ms %7.1f GFLOP/s (%5.1f%% of 1-thread peak) | plain %9.3f ms %7.1f GFLOP/s "
+                "(%5.1f%%) | fast/plain %.2fx\n",
+                name, tf * 1e3, gf, 100 * gf / p.gflops, tp * 1e3, gp, 100 * gp / p.gflops, tp / tf);
+  };
+  const auto none = [] {};
+  for (int D : {512, 94}) {
+    const int H = 512, N = 4096;
+    auto W = rand_vec(static_cast<std::size_t>(H) * D, 1, -0.05f, 0.05f);
+    auto b = rand_vec(static_cast<std::size_t>(H), 2);
+    auto X = rand_vec(static_cast<std::size_t>(D) * N, 3);
+    auto Y = rand_vec(static_cast<std::size_t>(H) * N, 4);
+    auto G = rand_vec(static_cast<std::size_t>(H) * N, 5);
+    ir2l::AlignedVector<float> Yo(Y.size()), dY = G, dW(W.size()), db(static_cast<std::size_t>(H)), dX(X.size());
+    const k::DenseShape s{D, H, N};
+    const k::DenseGrads g{dW.data(), db.data(), dX.data(), N, false};
+    char name[64];
+    std::snprintf(name, sizeof name, "dense fwd %dx512 tanh b4096", D);
+    line(name, 2.0 * D * H * N,
+         cpu_median(repeats, none, [&] { k::dense_forward(W.data(), b.data(), s, X.data(), N, Yo.data(), N, k::Activation::kTanh); }),
+         cpu_median(repeats, none, [&] { k::dense_forward_plain(W.data(), b.data(), s, X.data(), N, Yo.data(), N, k::Activation::kTanh); }));
+    std::snprintf(name, sizeof name, "dense bwd %dx512 tanh b4096 (dW+dX)", D);
+    line(name, 4.0 * D * H * N,
+         cpu_median(repeats, [&] { dY = G; },
+                    [&] { k::dense_backward(W.data(), s, X.data(), N, Y.data(), N, dY.data(), N, k::Activation::kTanh, g); }),
+         cpu_median(repeats, [&] { dY = G; },
+                    [&] { k::dense_backward_plain(W.data(), s, X.data(), N, Y.data(), N, dY.data(), N, k::Activation::kTanh, g); }));
+  }
+  {
+    k::DenseWorkload w(512, 512, 4096);
+    line("(a) dense 512x512 tanh b4096", w.flops(), cpu_median(repeats, none, [&] { w.run_fast(); }),
+         cpu_median(repeats, none, [&] { w.run_plain(); }));
+  }
+  {
+    k::InferenceWorkload w(4096);
+    const double tf = cpu_median(repeats, none, [&] { w.run_fast(); });
+    line("(b) inference 4 towers b4096", w.flops(), tf, cpu_median(repeats, none, [&] { w.run_plain(); }));
+    std::printf("    (b) fast: %.0f samples/s per thread of CPU time\n", w.batch() / tf);
+  }
+  {
+    k::PpoUpdateWorkload w(4096);
+    const double tf = cpu_median(repeats, none, [&] { w.run_fast(); });
+    line("(c) PPO update instinct b4096", w.flops(), tf, cpu_median(repeats, none, [&] { w.run_plain(); }));
+    std::printf("    (c) fast: %.0f sample-epochs/s per thread of CPU time\n", w.batch() / tf);
+  }
+}
+
 // ---- the report: each workload fast and plain in the same run, medians, ratios, % of peak ---------
 void report(int repeats) {
   const int threads = 2;
   omp_set_num_threads(threads);
+  const std::string load0 = loadavg();
   const k::PeakResult p1 = k::measure_fma_peak(1), p2 = k::measure_fma_peak(threads);
-  std::printf("\n==== kernels workload report (isa %s, %d threads, medians of %d runs) ====\n", k::simd::kIsa, threads,
-              repeats);
+  std::printf("\n==== kernels workload report (isa %s, %d threads, wall time, medians of %d runs, loadavg at start "
+              "%s) ====\n",
+              k::simd::kIsa, threads, repeats, load0.c_str());
   std::printf("measured FP32 FMA peak: 1 thread %.1f GFLOP/s, %d threads %.1f GFLOP/s\n", p1.gflops, threads,
               p2.gflops);
   struct Row {
@@ -244,21 +353,23 @@ void report(int repeats) {
     line(r, f, pl, w.batch() / f.median_s);
     std::printf("    last loss fast %.6f plain %.6f\n", w.last_loss_fast(), w.last_loss_plain());
   }
+  std::printf("loadavg at end %s (wall figures are only meaningful at low load)\n", loadavg().c_str());
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  bool do_report = true, only_report = false;
+  bool do_report = true, only_report = false, do_cpu = false;
   int repeats = 9;
   std::vector<char*> rest;
   for (int i = 0; i < argc; ++i) {
     if (std::strcmp(argv[i], "--no_report") == 0) do_report = false;
     else if (std::strcmp(argv[i], "--report_only") == 0) only_report = true;
+    else if (std::strcmp(argv[i], "--cpu_report") == 0) do_cpu = true;
     else if (std::strncmp(argv[i], "--report_repeats=", 17) == 0) repeats = std::max(1, std::atoi(argv[i] + 17));
     else rest.push_back(argv[i]);
   }
-  if (!only_report) {
+  if (!only_report && !do_cpu) {
     int n = static_cast<int>(rest.size());
     benchmark::Initialize(&n, rest.data());
     if (benchmark::ReportUnrecognizedArguments(n, rest.data())) return 1;
@@ -267,6 +378,10 @@ int main(int argc, char** argv) {
                 g_peak);
     benchmark::RunSpecifiedBenchmarks();
     benchmark::Shutdown();
+  }
+  if (do_cpu) {
+    cpu_report(repeats);
+    return 0;
   }
   if (do_report || only_report) report(repeats);
   return 0;

@@ -62,7 +62,8 @@ INSTANTIATE_TEST_SUITE_P(Shapes, DenseForward,
                                            Case{13, 7, 33, 3, Activation::kTanh},
                                            Case{12, 16, 32, 0, Activation::kIdentity},
                                            Case{37, 94, 150, 5, Activation::kTanh},
-                                           Case{25, 300, 130, 0, Activation::kTanh},  // K > KC
+                                           Case{25, 300, 130, 0, Activation::kTanh},
+                                           Case{5, 1100, 300, 0, Activation::kTanh},  // K > 1024: K blocks, staged C
                                            Case{3, 512, 70, 2, Activation::kTanh},
                                            Case{64, 64, 257, 0, Activation::kIdentity}));
 
@@ -141,8 +142,7 @@ TEST(DenseBackward, TanhMatchesFiniteDifferences) { check_backward_fd(Activation
 TEST(DenseBackward, IdentityMatchesFiniteDifferences) { check_backward_fd(Activation::kIdentity, 3, 6, 5); }
 TEST(DenseBackward, EdgeSizesMatchFiniteDifferences) { check_backward_fd(Activation::kTanh, 13, 17, 35); }
 
-TEST(DenseBackward, FastMatchesPlain) {
-  const int H = 37, D = 300, N = 150, ld = 160;
+void check_backward_vs_plain(int H, int D, int N, int ld) {
   auto W = random_vec(static_cast<std::size_t>(H) * D, 21, -0.1f, 0.1f);
   auto X = random_vec(static_cast<std::size_t>(D) * ld, 22);
   auto Y = random_vec(static_cast<std::size_t>(H) * ld, 23, -0.99f, 0.99f);
@@ -170,6 +170,11 @@ TEST(DenseBackward, FastMatchesPlain) {
     EXPECT_LT(eX / sX, 1e-5);
   }
 }
+
+TEST(DenseBackward, FastMatchesPlain) { check_backward_vs_plain(37, 300, 150, 160); }
+// dW's reduction over N = 2100 > 1024 runs in K blocks of 512 (plus a tail of 52) with the C block
+// staged (ldc = D = 200 is wide); the transposing packs take their 16 x 16 vector path and scalar tails
+TEST(DenseBackward, LongReductionFastMatchesPlain) { check_backward_vs_plain(29, 200, 2100, 2110); }
 
 }  // namespace
 }  // namespace ir2l::kernels
