@@ -4,7 +4,10 @@
 // end) drop to the scalar rules of task_rules.h, the same code the plain twin runs.
 #include <omp.h>
 
+#include <immintrin.h>
+
 #include <cmath>
+#include <cstdint>
 
 #include "sim/batch_env.h"
 #include "sim/layout.h"
@@ -123,12 +126,24 @@ inline void clear_bins(Scratch& sc) {
     for (int i = 0; i < B; ++i) sc.bins[b][i] = 0.0f;
 }
 
-inline void store_bins(const Scratch& sc, float* obs, int feature, size_t stride) {
-  for (int b = 0; b < kLidarBins; ++b) {
-    float* out = obs + static_cast<size_t>(feature + b) * stride;
-#pragma omp simd
-    for (int i = 0; i < B; ++i) out[i] = sc.bins[b][i];
+// One observation row of a block (16 floats, one cache line). With `stream`, a non-temporal store:
+// the 92 rows are 92 write streams, too many to keep in cache, and a full-line streaming store
+// skips the read-for-ownership.
+inline void put_row(float* __restrict dst, const float* __restrict src, bool stream) {
+#if defined(__AVX512F__) && !defined(IR2L_FORCE_SCALAR)
+  static_assert(B == 16, "one zmm per row");
+  if (stream) {
+    _mm512_stream_ps(dst, _mm512_loadu_ps(src));
+    return;
   }
+#else
+  (void)stream;
+#endif
+  for (int i = 0; i < B; ++i) dst[i] = src[i];
+}
+
+inline void store_bins(const Scratch& sc, float* obs, int feature, size_t stride, bool stream) {
+  for (int b = 0; b < kLidarBins; ++b) put_row(obs + static_cast<size_t>(feature + b) * stride, sc.bins[b], stream);
 }
 
 // ego offsets (rotate the world offset target - robot into the body frame)
@@ -197,6 +212,8 @@ void BatchEnv::step_fast(const float* actions, const StepOutput& out) {
   const float reward_box_goal = p.reward_box_goal, goal_size = p.goal_size_m, push_gate = p.push_gate_m;
   const float hazard_size = p.hazards_size_m;
   const int num_steps = p.num_steps;
+  // streaming stores need 64-byte aligned rows
+  const bool stream = reinterpret_cast<uintptr_t>(out.obs) % 64 == 0;
 
 #pragma omp parallel for schedule(static) num_threads(threads)
   for (int blk = 0; blk < blocks; ++blk) {
@@ -447,28 +464,32 @@ void BatchEnv::step_fast(const float* actions, const StepOutput& out) {
       }
       const float g = static_cast<float>(m.gravity_m_s2);
       const float mag = static_cast<float>(m.magnetic_y);
+      float sensors[12][B];  // accelerometer, gyro, magnetometer, velocimeter
 #pragma omp simd
       for (int i = 0; i < B; ++i) {
-        obs[0 * ustride + static_cast<size_t>(i)] = acc_fwd[i];
-        obs[1 * ustride + static_cast<size_t>(i)] = acc_left[i];
-        obs[2 * ustride + static_cast<size_t>(i)] = g;
-        obs[static_cast<size_t>(kObsGyro) * ustride + static_cast<size_t>(i)] = 0.0f;
-        obs[static_cast<size_t>(kObsGyro + 1) * ustride + static_cast<size_t>(i)] = 0.0f;
-        obs[static_cast<size_t>(kObsGyro + 2) * ustride + static_cast<size_t>(i)] = static_cast<float>(wz[i]);
-        obs[static_cast<size_t>(kObsMagnetometer) * ustride + static_cast<size_t>(i)] = sf[i] * mag;
-        obs[static_cast<size_t>(kObsMagnetometer + 1) * ustride + static_cast<size_t>(i)] = cf[i] * mag;
-        obs[static_cast<size_t>(kObsMagnetometer + 2) * ustride + static_cast<size_t>(i)] = 0.0f;
-        obs[static_cast<size_t>(kObsVelocimeter) * ustride + static_cast<size_t>(i)] =
-            static_cast<float>(sc.c[i] * vx[i] + sc.s[i] * vy[i]);
-        obs[static_cast<size_t>(kObsVelocimeter + 1) * ustride + static_cast<size_t>(i)] =
-            static_cast<float>(-sc.s[i] * vx[i] + sc.c[i] * vy[i]);
-        obs[static_cast<size_t>(kObsVelocimeter + 2) * ustride + static_cast<size_t>(i)] = 0.0f;
+        sensors[0][i] = acc_fwd[i];
+        sensors[1][i] = acc_left[i];
+        sensors[2][i] = g;
+        sensors[3][i] = 0.0f;
+        sensors[4][i] = 0.0f;
+        sensors[5][i] = static_cast<float>(wz[i]);
+        sensors[6][i] = sf[i] * mag;
+        sensors[7][i] = cf[i] * mag;
+        sensors[8][i] = 0.0f;
+        sensors[9][i] = static_cast<float>(sc.c[i] * vx[i] + sc.s[i] * vy[i]);
+        sensors[10][i] = static_cast<float>(-sc.s[i] * vx[i] + sc.c[i] * vy[i]);
+        sensors[11][i] = 0.0f;
       }
+      constexpr int kSensorRow[12] = {kObsAccelerometer, kObsAccelerometer + 1, kObsAccelerometer + 2,
+                                      kObsGyro, kObsGyro + 1, kObsGyro + 2,
+                                      kObsMagnetometer, kObsMagnetometer + 1, kObsMagnetometer + 2,
+                                      kObsVelocimeter, kObsVelocimeter + 1, kObsVelocimeter + 2};
+      for (int r = 0; r < 12; ++r) put_row(obs + static_cast<size_t>(kSensorRow[r]) * ustride, sensors[r], stream);
       // box lidar
       clear_bins(sc);
       ego(sc, box_x, box_y, rx, ry, cf, sf);
       lidar_target(sc, p.goal_lidar_max_m, p.lidar_alias);
-      store_bins(sc, obs, kObsBoxLidar, ustride);
+      store_bins(sc, obs, kObsBoxLidar, ustride, stream);
       // correct-button lidar and buttons lidar (blanked while the timer runs)
       float tx[B], ty[B];
       clear_bins(sc);
@@ -477,7 +498,7 @@ void BatchEnv::step_fast(const float* actions, const StepOutput& out) {
         ego(sc, tx, ty, rx, ry, cf, sf);
         lidar_target(sc, p.goal_lidar_max_m, p.lidar_alias);
       }
-      store_bins(sc, obs, kObsButtonGoalLidar, ustride);
+      store_bins(sc, obs, kObsButtonGoalLidar, ustride, stream);
       clear_bins(sc);
       for (int b = 0; b < p.buttons_num; ++b) {
         ego(sc, button_x + b * B, button_y + b * B, rx, ry, cf, sf);
@@ -486,7 +507,7 @@ void BatchEnv::step_fast(const float* actions, const StepOutput& out) {
       for (int b = 0; b < kLidarBins; ++b)
 #pragma omp simd
         for (int i = 0; i < B; ++i) sc.bins[b][i] = timer[i] == 0 ? sc.bins[b][i] : 0.0f;
-      store_bins(sc, obs, kObsButtonsLidar, ustride);
+      store_bins(sc, obs, kObsButtonsLidar, ustride, stream);
       // goal lidar: the goal, or the origin / correct button in Task Buttons
       clear_bins(sc);
       if (p.task == Task::buttons) {
@@ -499,7 +520,7 @@ void BatchEnv::step_fast(const float* actions, const StepOutput& out) {
         ego(sc, goal_x, goal_y, rx, ry, cf, sf);
       }
       lidar_target(sc, p.goal_lidar_max_m, p.lidar_alias);
-      store_bins(sc, obs, kObsGoalLidar, ustride);
+      store_bins(sc, obs, kObsGoalLidar, ustride, stream);
       // hazards lidar: short range, so most (world, hazard) pairs are out of range; only the
       // pairs in range are binned, per world
       float world_bins[B][kLidarBins] = {};
@@ -508,8 +529,9 @@ void BatchEnv::step_fast(const float* actions, const StepOutput& out) {
         sparse_lidar_target(sc, world_bins, p.hazard_lidar_max_m, p.lidar_alias);
       }
       for (int b = 0; b < kLidarBins; ++b) {
-        float* o = obs + static_cast<size_t>(kObsHazardsLidar + b) * ustride;
-        for (int i = 0; i < B; ++i) o[i] = world_bins[i][b];
+        float row[B];
+        for (int i = 0; i < B; ++i) row[i] = world_bins[i][b];
+        put_row(obs + static_cast<size_t>(kObsHazardsLidar + b) * ustride, row, stream);
       }
     }
 
@@ -521,6 +543,9 @@ void BatchEnv::step_fast(const float* actions, const StepOutput& out) {
       out.done[w] = done[i] ? 1 : 0;
       if (out.goal_met) out.goal_met[w] = sc.goal_met[i] ? 1 : 0;
     }
+#if defined(__AVX512F__) && !defined(IR2L_FORCE_SCALAR)
+    if (stream) _mm_sfence();  // order this block's streaming stores before the team's barrier
+#endif
   }
 }
 
