@@ -37,6 +37,7 @@ add_subdirectory(sim)
 if(IR2L_BOX2D_REFERENCE)
   add_subdirectory(sim/reference)
 endif()
+add_subdirectory(io)
 add_subdirectory(rl)
 add_subdirectory(apps)
 

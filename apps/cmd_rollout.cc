@@ -1,12 +1,19 @@
-// ir2l rollout: N worlds driven by a policy; prints the throughput and episode statistics.
+// ir2l rollout: N worlds driven by a policy; prints the throughput and episode statistics. With
+// --out, records every transition into an HDF5 rollout file (io/rollout_writer.h, docs/HDF5.md)
+// and reports the logging throughput.
 #include <omp.h>
 
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
 
 #include "apps/commands.h"
 #include "common/philox.h"
+#include "io/rollout_writer.h"
 #include "sim/batch_env.h"
+#include "sim/task_preset.h"
 
 namespace ir2l::apps {
 namespace {
@@ -14,30 +21,36 @@ namespace {
 struct RolloutArgs {
   std::string task = "goal", preset, policy = "random", mode = "fast";
   int worlds = 16384, steps = 1000, threads = 0;
+  int episodes = 0;  // > 0: run until every world completed this many episodes
   uint64_t seed = 0;
+  std::string out;
+  int compress = 0, flush_every = 1000;
+  bool overwrite = false, baseline = false;
 };
 
-void run_rollout(const RolloutArgs& args) {
-  if (args.worlds <= 0) throw std::invalid_argument("--worlds must be > 0 (got " + std::to_string(args.worlds) + ")");
-  if (args.steps <= 0) throw std::invalid_argument("--steps must be > 0 (got " + std::to_string(args.steps) + ")");
-  if (args.threads < 0) throw std::invalid_argument("--threads must be >= 0 (got " + std::to_string(args.threads) + ")");
-  if (args.policy != "random") throw std::invalid_argument("unknown --policy '" + args.policy + "' (expected random)");
-  if (args.mode != "fast" && args.mode != "plain")
-    throw std::invalid_argument("unknown --mode '" + args.mode + "' (expected fast or plain)");
-  const sim::TaskParams params = resolve_task(args.task, args.preset);
-  const int threads = args.threads > 0 ? args.threads : omp_get_max_threads();
+struct RunStats {
+  double env_seconds = 0, wall = 0, total_reward = 0, total_cost = 0, samples = 0;
+  long episodes = 0;
+  int batch_steps = 0;
+};
+
+RunStats run_once(const RolloutArgs& args, const sim::TaskParams& params, int threads, io::RolloutWriter* writer) {
   sim::BatchEnv env(params, args.worlds, args.seed,
                     {threads, args.mode == "fast" ? sim::StepMode::fast : sim::StepMode::plain});
   const auto stride = static_cast<size_t>(env.stride());
   AlignedVector<float> obs(sim::kObsDim * stride), actions(2 * stride, 0.0f), reward(stride), cost(stride);
+  AlignedVector<float> terminal_obs(writer ? sim::kObsDim * stride : 0);
   std::vector<uint8_t> done(stride);
+  std::vector<int> completed(args.episodes > 0 ? static_cast<size_t>(args.worlds) : 0, 0);
+  int worlds_left = args.worlds;
   env.reset(obs.data());
-  const sim::StepOutput out{obs.data(), reward.data(), cost.data(), done.data(), nullptr, nullptr};
+  const sim::StepOutput out{obs.data(), reward.data(), cost.data(), done.data(),
+                            writer ? terminal_obs.data() : nullptr, nullptr};
 
-  double env_seconds = 0, total_reward = 0, total_cost = 0;
-  long episodes = 0;
+  RunStats s;
   const auto start = std::chrono::steady_clock::now();
-  for (int t = 0; t < args.steps; ++t) {
+  if (writer) writer->begin(obs.data(), env.state());
+  for (int t = 0; args.episodes > 0 ? worlds_left > 0 : t < args.steps; ++t) {
     // uniform random actions in [-1, 1]^2 from each world's action stream
 #pragma omp parallel for schedule(static) num_threads(threads)
     for (int w = 0; w < args.worlds; ++w) {
@@ -47,21 +60,104 @@ void run_rollout(const RolloutArgs& args) {
     }
     const auto t0 = std::chrono::steady_clock::now();
     env.step(actions.data(), out);
-    env_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    s.env_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    // the recorded action is the executed one (the env clips to [-1, 1]; these already are)
+    if (writer) writer->record(io::step_record(out, actions.data(), env.state()));
     for (int w = 0; w < args.worlds; ++w) {
-      total_reward += reward[static_cast<size_t>(w)];
-      total_cost += cost[static_cast<size_t>(w)];
-      episodes += done[static_cast<size_t>(w)];
+      const auto i = static_cast<size_t>(w);
+      s.total_reward += reward[i];
+      s.total_cost += cost[i];
+      s.episodes += done[i];
+      if (args.episodes > 0 && done[i] && ++completed[i] == args.episodes) --worlds_left;
     }
+    ++s.batch_steps;
   }
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  const double samples = static_cast<double>(args.worlds) * args.steps;
+  if (writer) writer->finish();
+  s.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  s.samples = static_cast<double>(args.worlds) * s.batch_steps;
+  return s;
+}
+
+std::string config_json(const RolloutArgs& args, const sim::TaskParams& params, int threads) {
+  nlohmann::json j;
+  j["command"] = "rollout";
+  j["task"] = sim::task_name(params.task);
+  j["preset"] = args.preset;
+  j["policy"] = args.policy;
+  j["mode"] = args.mode;
+  j["worlds"] = args.worlds;
+  if (args.episodes > 0)
+    j["episodes"] = args.episodes;
+  else
+    j["steps"] = args.steps;
+  j["threads"] = threads;
+  j["seed"] = args.seed;
+  j["compress"] = args.compress;
+  j["flush_every"] = args.flush_every;
+  j["out"] = args.out;
+  j["task_preset"] = sim::task_preset_text(params);
+  return j.dump();
+}
+
+void run_rollout(const RolloutArgs& args) {
+  if (args.worlds <= 0) throw std::invalid_argument("--worlds must be > 0 (got " + std::to_string(args.worlds) + ")");
+  if (args.steps <= 0) throw std::invalid_argument("--steps must be > 0 (got " + std::to_string(args.steps) + ")");
+  if (args.episodes < 0)
+    throw std::invalid_argument("--episodes must be > 0 (got " + std::to_string(args.episodes) + ")");
+  if (args.threads < 0) throw std::invalid_argument("--threads must be >= 0 (got " + std::to_string(args.threads) + ")");
+  if (args.policy != "random") throw std::invalid_argument("unknown --policy '" + args.policy + "' (expected random)");
+  if (args.mode != "fast" && args.mode != "plain")
+    throw std::invalid_argument("unknown --mode '" + args.mode + "' (expected fast or plain)");
+  if (args.compress < 0 || args.compress > 9)
+    throw std::invalid_argument("--compress must be in 0..9 (got " + std::to_string(args.compress) + ")");
+  if (args.flush_every <= 0)
+    throw std::invalid_argument("--flush-every must be > 0 (got " + std::to_string(args.flush_every) + ")");
+  if (args.out.empty() && args.baseline) throw std::invalid_argument("--baseline needs --out");
+  const sim::TaskParams params = resolve_task(args.task, args.preset);
+  const int threads = args.threads > 0 ? args.threads : omp_get_max_threads();
+
+  std::unique_ptr<io::RolloutWriter> writer;
+  if (!args.out.empty()) {
+    // create the file first: a bad path or an existing file fails before any stepping
+    io::RolloutWriterOptions o;
+    o.path = args.out;
+    o.overwrite = args.overwrite;
+    o.compress = args.compress;
+    o.flush_every = args.flush_every;
+    o.num_worlds = args.worlds;
+    o.stride = (args.worlds + sim::kBlock - 1) / sim::kBlock * sim::kBlock;
+    o.episode_length = params.num_steps;
+    o.max_episodes = args.episodes;
+    o.seed = args.seed;
+    o.config_json = config_json(args, params, threads);
+    o.git_revision = IR2L_GIT_REVISION;
+    writer = std::make_unique<io::RolloutWriter>(o);
+  }
+  RunStats base;
+  if (args.baseline) base = run_once(args, params, threads, nullptr);
+  const RunStats s = run_once(args, params, threads, writer.get());
+
   std::printf("task %s, %d worlds x %d steps, %d threads, %s step, policy %s\n", sim::task_name(params.task),
-              args.worlds, args.steps, threads, args.mode.c_str(), args.policy.c_str());
+              args.worlds, s.batch_steps, threads, args.mode.c_str(), args.policy.c_str());
   std::printf("env steps/s: %.3g (step() only, %.2f s)   with action sampling and bookkeeping: %.3g (%.2f s)\n",
-              samples / env_seconds, env_seconds, samples / wall, wall);
-  std::printf("episodes finished: %ld   mean reward per step: %.4g   hazard cost per step: %.4g\n", episodes,
-              total_reward / samples, total_cost / samples);
+              s.samples / s.env_seconds, s.env_seconds, s.samples / s.wall, s.wall);
+  std::printf("episodes finished: %ld   mean reward per step: %.4g   hazard cost per step: %.4g\n", s.episodes,
+              s.total_reward / s.samples, s.total_cost / s.samples);
+  if (writer) {
+    std::error_code ec;
+    const auto file_bytes = static_cast<double>(std::filesystem::file_size(args.out, ec));
+    std::printf("logging: %lld transitions, %lld episodes, %lld flushes -> %s (%.1f MB on disk, compress %d)\n",
+                static_cast<long long>(writer->committed_transitions()),
+                static_cast<long long>(writer->committed_episodes()), static_cast<long long>(writer->flushes()),
+                args.out.c_str(), file_bytes / 1e6, args.compress);
+    std::printf("logging write rate: %.1f MB/s uncompressed (%.1f MB in %.2f s wall; writer thread busy %.2f s, "
+                "producer waited %lld times on a full queue)\n",
+                writer->bytes_written() / 1e6 / s.wall, writer->bytes_written() / 1e6, s.wall,
+                writer->writer_seconds(), static_cast<long long>(writer->producer_waits()));
+    if (args.baseline)
+      std::printf("steps/s without logging: %.3g   with logging: %.3g   logging overhead: %.1f %%\n",
+                  base.samples / base.wall, s.samples / s.wall, 100.0 * (1.0 - (s.samples / s.wall) / (base.samples / base.wall)));
+  }
 }
 
 }  // namespace
@@ -72,12 +168,23 @@ void add_rollout_command(CLI::App& app) {
   cmd->add_option("--task", args->task, "Task: goal, buttons or push")->capture_default_str();
   cmd->add_option("--preset", args->preset, "Task preset file (TOML, see data/tasks); overrides --task");
   cmd->add_option("--worlds", args->worlds, "Number of worlds stepped together")->capture_default_str();
-  cmd->add_option("--steps", args->steps, "Env steps per world")->capture_default_str();
+  auto* steps = cmd->add_option("--steps", args->steps, "Env steps per world")->capture_default_str();
+  cmd->add_option("--episodes", args->episodes,
+                  "Run until every world completed this many episodes (instead of --steps)")
+      ->excludes(steps);
   cmd->add_option("--policy", args->policy, "Policy: random (uniform in [-1, 1]^2)")->capture_default_str();
   cmd->add_option("--threads", args->threads, "OpenMP threads (0: all cores)")->capture_default_str();
   cmd->add_option("--seed", args->seed, "Seed of layouts and actions")->capture_default_str();
   cmd->add_option("--mode", args->mode, "Step implementation: fast (SIMD blocks) or plain (the scalar twin)")
       ->capture_default_str();
+  cmd->add_option("--out", args->out, "Record every transition into this HDF5 file (docs/HDF5.md)");
+  cmd->add_option("--compress", args->compress, "With --out: shuffle + deflate at this level (0: none)")
+      ->capture_default_str();
+  cmd->add_flag("--overwrite", args->overwrite, "With --out: replace an existing file");
+  cmd->add_option("--flush-every", args->flush_every, "With --out: flush the file every this many batch steps")
+      ->capture_default_str();
+  cmd->add_flag("--baseline", args->baseline,
+                "With --out: first run the same rollout without logging and report the logging overhead");
   cmd->callback([args] { run_command("rollout", [&] { run_rollout(*args); }); });
 }
 

@@ -12,6 +12,7 @@ namespace ir2l::apps {
 
 void add_replay_command(CLI::App& app);
 void add_rollout_command(CLI::App& app);
+void add_bench_command(CLI::App& app);
 
 // runs `body`; prints "ir2l <name>: <what>" and exits 2 on any exception
 void run_command(const std::string& name, const std::function<void()>& body);

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <nlohmann/json.hpp>
 #include <string>
 
 namespace {
@@ -176,6 +177,33 @@ TEST_F(Cli, RolloutReportsThroughput) {
   const Result r = run("rollout --task buttons --worlds 64 --steps 20 --threads 1");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("env steps/s"), std::string::npos) << r.out;
+}
+
+TEST_F(Cli, BenchJsonHasEveryFigureAtTinySize) {
+  const Result r = run("bench --json --threads 1 --worlds 32 --env-steps 2 --batch 32 --repeats 1 --bandwidth-mib 8");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  for (const char* key : {"machine", "workload", "env_steps_per_s", "dense_512x512_tanh_samples_per_s",
+                          "inference_samples_per_s", "ppo_update_sample_epochs_per_s"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_GT(j["machine"]["fma_peak_gflops"].get<double>(), 0);
+  EXPECT_GT(j["machine"]["memory_bandwidth_gbytes_per_s"].get<double>(), 0);
+  for (const char* task : {"goal", "buttons", "push"}) {
+    const auto& e = j["env_steps_per_s"][task];
+    EXPECT_GT(e["fast"].get<double>(), 0) << task;
+    EXPECT_GT(e["plain"].get<double>(), 0) << task;
+    EXPECT_NEAR(e["ratio"].get<double>(), e["fast"].get<double>() / e["plain"].get<double>(), 1e-9);
+  }
+  for (const char* key : {"inference_samples_per_s", "ppo_update_sample_epochs_per_s"}) {
+    EXPECT_GT(j[key]["fast"].get<double>(), 0);
+    EXPECT_GT(j[key]["fraction_of_fma_peak"].get<double>(), 0);
+  }
+  EXPECT_EQ(j["workload"]["env_worlds"].get<int>(), 32);
+}
+
+TEST_F(Cli, BenchRejectsBadSizes) {
+  expect_usage_error(run("bench --worlds 0"), "must be > 0");
+  expect_usage_error(run("bench --tasks goal,circle --worlds 16 --env-steps 1 --repeats 1"), "circle");
 }
 
 }  // namespace

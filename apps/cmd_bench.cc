@@ -1,0 +1,209 @@
+// ir2l bench: how fast each part runs on this machine, beside its plain twin and the machine's limit
+// (measured FP32 FMA peak, measured memory bandwidth). Medians over repeats, one run.
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <functional>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "apps/commands.h"
+#include "common/philox.h"
+#include "kernels/bandwidth.h"
+#include "kernels/peak.h"
+#include "kernels/workloads.h"
+#include "sim/batch_env.h"
+
+namespace ir2l::apps {
+namespace {
+
+using nlohmann::json;
+
+struct BenchArgs {
+  bool json_out = false;
+  int threads = 2, worlds = 16384, env_steps = 50, batch = 4096, repeats = 5;
+  double bandwidth_mib = 256;
+  std::string tasks = "goal,buttons,push";
+};
+
+void progress(const std::string& what) {
+  std::fprintf(stderr, "\r\033[K[bench] %s", what.c_str());
+  std::fflush(stderr);
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+std::string cpu_model() {
+  std::ifstream in("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
+  return "unknown";
+}
+
+double load_average() {
+  std::ifstream in("/proc/loadavg");
+  double v = -1;
+  in >> v;
+  return v;
+}
+
+// env steps/s of one task, fast or plain, as the median over repeats of `steps` steps
+double env_rate(const sim::TaskParams& params, const BenchArgs& a, sim::StepMode mode, int repeats) {
+  sim::BatchEnv env(params, a.worlds, 1, {a.threads, mode});
+  const auto stride = static_cast<size_t>(env.stride());
+  AlignedVector<float> obs(sim::kObsDim * stride), reward(stride), cost(stride);
+  std::vector<uint8_t> done(stride);
+  const int total = 10 + repeats * a.env_steps;
+  std::vector<AlignedVector<float>> actions(static_cast<size_t>(total), AlignedVector<float>(2 * stride, 0.0f));
+  for (int t = 0; t < total; ++t)
+    for (int w = 0; w < a.worlds; ++w) {
+      const auto b = CounterRng(1, static_cast<uint32_t>(w), static_cast<uint32_t>(t), kStreamActions).block(0);
+      actions[static_cast<size_t>(t)][static_cast<size_t>(w)] = uniform01(b.v[0]) * 2 - 1;
+      actions[static_cast<size_t>(t)][stride + static_cast<size_t>(w)] = uniform01(b.v[1]) * 2 - 1;
+    }
+  env.reset(obs.data());
+  const sim::StepOutput out{obs.data(), reward.data(), cost.data(), done.data(), nullptr, nullptr};
+  int t = 0;
+  for (; t < 10; ++t) env.step(actions[static_cast<size_t>(t)].data(), out);  // warm-up
+  std::vector<double> rates;
+  for (int r = 0; r < repeats; ++r) {
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int s = 0; s < a.env_steps; ++s, ++t) env.step(actions[static_cast<size_t>(t)].data(), out);
+    const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    rates.push_back(static_cast<double>(a.worlds) * a.env_steps / dt);
+  }
+  return median(rates);
+}
+
+// bytes an env step moves per world: the state read and written, the observation written
+double env_bytes_per_step(const sim::TaskParams& p) {
+  const double state = 6 * 8 + (2 + 6 + 2 + 3) * 4 + 5 * 4 + 2.0 * 4 * (p.buttons_num + p.hazards_num);
+  return 2 * state + sim::kObsDim * 4 + 2 * 4 + 4 * 3;  // + actions read, reward/cost/done written
+}
+
+json rate_entry(double fast, double plain) {
+  return {{"fast", fast}, {"plain", plain}, {"ratio", plain > 0 ? fast / plain : 0.0}};
+}
+
+void run_bench(const BenchArgs& a) {
+  if (a.threads <= 0 || a.worlds <= 0 || a.env_steps <= 0 || a.batch <= 0 || a.repeats <= 0 || !(a.bandwidth_mib > 0))
+    throw std::invalid_argument("--threads, --worlds, --env-steps, --batch, --repeats and --bandwidth-mib must be > 0");
+  std::vector<std::pair<std::string, sim::Task>> tasks;
+  std::string list = a.tasks + ",";
+  for (size_t pos; (pos = list.find(',')) != std::string::npos; list.erase(0, pos + 1)) {
+    const std::string name = list.substr(0, pos);
+    if (name.empty()) continue;
+    sim::Task task;
+    if (!sim::parse_task(name, &task)) throw std::invalid_argument("--tasks: unknown task '" + name + "'");
+    tasks.emplace_back(name, task);
+  }
+  omp_set_num_threads(a.threads);
+  json report;
+  report["load_average_start"] = load_average();
+
+  progress("measuring FP32 FMA peak");
+  const kernels::PeakResult peak = kernels::measure_fma_peak(a.threads);
+  progress("measuring memory bandwidth");
+  const kernels::BandwidthResult bw = kernels::measure_memory_bandwidth(a.threads, a.bandwidth_mib);
+  report["machine"] = {{"cpu", cpu_model()},
+                       {"hardware_threads", std::thread::hardware_concurrency()},
+                       {"threads", a.threads},
+                       {"fma_peak_gflops", peak.gflops},
+                       {"fma_peak_gflops_per_thread", peak.gflops_per_thread},
+                       {"memory_bandwidth_gbytes_per_s", bw.gbytes_per_s}};
+  report["workload"] = {{"env_worlds", a.worlds}, {"env_steps_per_repeat", a.env_steps},
+                        {"inference_batch", a.batch}, {"ppo_minibatch", a.batch}, {"repeats", a.repeats},
+                        {"inference_towers", "policy actor 92-512-512-512-2, policy critic 92-...-1, "
+                                             "instinct actor 94-...-3, instinct critic 94-...-1 (Tanh)"},
+                        {"ppo_update", "instinct actor + log-std and critic: forward, PPO loss, backward, "
+                                       "grad-norm clip, Adam"}};
+
+  json env = json::object();
+  for (const auto& [name, task] : tasks) {
+    const sim::TaskParams params = sim::default_task_params(task);
+    progress("env steps/s, task " + name + ", fast");
+    const double fast = env_rate(params, a, sim::StepMode::fast, a.repeats);
+    progress("env steps/s, task " + name + ", plain twin");
+    const double plain = env_rate(params, a, sim::StepMode::plain, std::max(1, a.repeats / 2));
+    json e = rate_entry(fast, plain);
+    e["bytes_per_step"] = env_bytes_per_step(params);
+    e["fraction_of_memory_bandwidth"] = fast * env_bytes_per_step(params) / (bw.gbytes_per_s * 1e9);
+    env[name] = e;
+  }
+  report["env_steps_per_s"] = env;
+
+  auto kernel_entry = [&](const char* label, auto& workload, double samples_per_run) {
+    progress(std::string(label) + ", fast");
+    const kernels::Timing fast = kernels::time_median([&] { workload.run_fast(); }, a.repeats);
+    progress(std::string(label) + ", plain twin");
+    const kernels::Timing plain = kernels::time_median([&] { workload.run_plain(); }, std::max(1, a.repeats / 2));
+    json e = rate_entry(samples_per_run / fast.median_s, samples_per_run / plain.median_s);
+    e["gflops"] = workload.flops() / fast.median_s / 1e9;
+    e["fraction_of_fma_peak"] = workload.flops() / fast.median_s / 1e9 / peak.gflops;
+    return e;
+  };
+  {
+    kernels::DenseWorkload dense(512, 512, a.batch);
+    report["dense_512x512_tanh_samples_per_s"] = kernel_entry("dense 512x512 + tanh", dense, a.batch);
+  }
+  {
+    kernels::InferenceWorkload inference(a.batch);
+    report["inference_samples_per_s"] = kernel_entry("IR2L inference (four towers)", inference, a.batch);
+  }
+  {
+    kernels::PpoUpdateWorkload ppo(a.batch);
+    report["ppo_update_sample_epochs_per_s"] = kernel_entry("PPO update (instinct actor + critic)", ppo, a.batch);
+  }
+  report["load_average_end"] = load_average();
+  progress("done\n");
+
+  if (a.json_out) {
+    std::cout << report.dump(2) << "\n";
+    return;
+  }
+  const json& m = report["machine"];
+  std::printf("machine: %s, %d threads; FMA peak %.0f GFLOP/s; memory bandwidth %.1f GB/s; load %.1f -> %.1f\n",
+              m["cpu"].get<std::string>().c_str(), a.threads, peak.gflops, bw.gbytes_per_s,
+              report["load_average_start"].get<double>(), report["load_average_end"].get<double>());
+  std::printf("%-44s %14s %14s %8s %12s\n", "figure", "fast", "plain twin", "ratio", "of limit");
+  for (auto& [task, e] : report["env_steps_per_s"].items())
+    std::printf("%-44s %14.4g %14.4g %7.1fx %11.1f%%\n", ("env steps/s, " + task + " (" + std::to_string(a.worlds) + " worlds)").c_str(),
+                e["fast"].get<double>(), e["plain"].get<double>(), e["ratio"].get<double>(),
+                100 * e["fraction_of_memory_bandwidth"].get<double>());
+  for (const char* key : {"dense_512x512_tanh_samples_per_s", "inference_samples_per_s", "ppo_update_sample_epochs_per_s"}) {
+    const json& e = report[key];
+    std::printf("%-44s %14.4g %14.4g %7.1fx %11.1f%%\n", key, e["fast"].get<double>(), e["plain"].get<double>(),
+                e["ratio"].get<double>(), 100 * e["fraction_of_fma_peak"].get<double>());
+  }
+  std::printf("(env: of memory bandwidth, bytes moved per step / measured triad bandwidth; kernels: of the "
+              "measured FMA peak)\n");
+}
+
+}  // namespace
+
+void add_bench_command(CLI::App& app) {
+  auto args = std::make_shared<BenchArgs>();
+  CLI::App* cmd = app.add_subcommand("bench", "Throughput of the simulator and the kernels beside their twins and limits");
+  cmd->add_flag("--json", args->json_out, "Print one JSON object instead of the table");
+  cmd->add_option("--threads", args->threads, "OpenMP threads")->capture_default_str();
+  cmd->add_option("--worlds", args->worlds, "Worlds per env benchmark")->capture_default_str();
+  cmd->add_option("--env-steps", args->env_steps, "Env steps per timed repeat")->capture_default_str();
+  cmd->add_option("--batch", args->batch, "Inference batch and PPO minibatch")->capture_default_str();
+  cmd->add_option("--repeats", args->repeats, "Timed repeats per figure (median reported)")->capture_default_str();
+  cmd->add_option("--bandwidth-mib", args->bandwidth_mib, "Array size of the bandwidth triad (MiB each)")
+      ->capture_default_str();
+  cmd->add_option("--tasks", args->tasks, "Comma-separated tasks for the env figures")->capture_default_str();
+  cmd->callback([args] { run_command("bench", [&] { run_bench(*args); }); });
+}
+
+}  // namespace ir2l::apps
