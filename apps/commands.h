@@ -12,6 +12,9 @@ namespace ir2l::apps {
 
 void add_replay_command(CLI::App& app);
 void add_rollout_command(CLI::App& app);
+void add_train_command(CLI::App& app);
+void add_pipeline_command(CLI::App& app);
+void add_eval_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
 
 // runs `body`; prints "ir2l <name>: <what>" and exits 2 on any exception

@@ -32,6 +32,9 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "ir2l " IR2L_VERSION " " IR2L_GIT_REVISION);
   ir2l::apps::add_replay_command(app);
   ir2l::apps::add_rollout_command(app);
+  ir2l::apps::add_train_command(app);
+  ir2l::apps::add_pipeline_command(app);
+  ir2l::apps::add_eval_command(app);
   ir2l::apps::add_bench_command(app);
   try {
     app.parse(argc, argv);

@@ -15,10 +15,13 @@
 // kPositionIterations times with depths updated by the displacements already applied. A robot-box
 // contact that pushes the box into a button gets shock propagation (box frozen in an extra pass).
 // Box floor friction (step_box): first an exact stick test (the least-norm stopping impulses all
-// within their friction disks -> velocity 0), else Gauss-Seidel over the 20 footprint points with
-// each point's impulse opposing its slip, clamped to mu m g h / 20; the sweeps stop early once one
-// changes no impulse by more than 1e-5 of the clamp (converged to round-off). The contact solver's
-// velocity passes stop early at an exact fixed point (a pass that changes nothing).
+// within their friction disks -> velocity 0), else the all-sliding solution (every point at full
+// friction opposite its slip) by vectorised Newton passes on the box velocity, accepted once a pass
+// changes no impulse by more than 1e-5 of the clamp; if that does not converge (some points
+// stick), Gauss-Seidel over the 20 footprint points with each point's impulse opposing its slip,
+// clamped to mu m g h / 20, stopping once a sweep changes no impulse by more than the same
+// tolerance. The contact solver's velocity passes (on the contact-space Delassus matrix for up to
+// 6 contacts) stop early at an exact fixed point (a pass that changes nothing).
 #include "sim/contacts.h"
 
 #include <algorithm>
@@ -32,6 +35,7 @@ constexpr int kPositionIterations = 3;
 constexpr float kContactFriction = 1.0f;
 constexpr float kBroadPhaseMarginM = 0.05f;  // motion allowance of the broad phase
 constexpr int kBoxFrictionIterations = 8;
+constexpr int kBoxSlideIterations = 8;  // Newton passes of step_box before Gauss-Seidel
 constexpr float kBoxRestSpeed = 1e-4f;  // m/s: below it (after friction) the box velocity is 0
 constexpr float kBoxRestSpin = 1e-3f;   // rad/s
 constexpr float kPi = 3.14159265358979f;
@@ -316,6 +320,86 @@ bool solve_row(const Row& row, int a, int b, float vel[2][3], float target, floa
   return dl != 0.0f;
 }
 
+// The velocity passes of resolve_contacts on the contact-space (Delassus) matrix: rows 2i
+// (tangent) and 2i+1 (normal) of contact i, each a 6-vector J over (robot, box) with the signs of
+// the pair built in (relative velocity = J v), G = M^-1 J^T its velocity response and
+// W[s][r] = J_r . G_s the coupling of rows r and s. The relative velocities u = J v are kept and
+// updated by u += dl W[s] when row s changes its impulse by dl, so a row costs a few scalar
+// operations and one short vector update instead of two 3-D dot products and two 3-D updates.
+// Same sweeps, same order, same clamps as the velocity-space passes: equal up to rounding.
+// C: the number of contacts (a compile-time constant, so u, lam and W live in registers).
+template <int C>
+void delassus_passes(SolverContact* sc, float vel[2][3]) {
+  constexpr int N = 2 * C;
+  constexpr int count = C;
+  alignas(32) float jt[6][N] = {};  // J transposed: jt[k][r]
+  alignas(32) float g[N][6] = {};
+  alignas(32) float w[N][N];
+  alignas(32) float u[N];
+  float lam[N] = {}, kinv[N] = {}, target[N] = {};
+  auto fill = [&](int r, const Row& row, int a, int b) {
+    if (a >= 0) {
+      for (int k = 0; k < 3; ++k) {
+        jt[3 * a + k][r] = -row.ja[k];
+        g[r][3 * a + k] = -row.ga[k];
+      }
+    }
+    if (b >= 0) {
+      for (int k = 0; k < 3; ++k) {
+        jt[3 * b + k][r] = row.jb[k];
+        g[r][3 * b + k] = row.gb[k];
+      }
+    }
+    kinv[r] = row.k_inv;
+  };
+  for (int i = 0; i < count; ++i) {
+    fill(2 * i, sc[i].t, sc[i].a, sc[i].b);
+    fill(2 * i + 1, sc[i].n, sc[i].a, sc[i].b);
+    target[2 * i + 1] = sc[i].vn_target;
+  }
+  const float v6[6] = {vel[0][0], vel[0][1], vel[0][2], vel[1][0], vel[1][1], vel[1][2]};
+  for (int r = 0; r < N; ++r) u[r] = 0.0f;
+  for (int k = 0; k < 6; ++k) {
+    for (int r = 0; r < N; ++r) u[r] += v6[k] * jt[k][r];
+  }
+  for (int s = 0; s < N; ++s) {
+    for (int r = 0; r < N; ++r) w[s][r] = 0.0f;
+    for (int k = 0; k < 6; ++k) {
+      for (int r = 0; r < N; ++r) w[s][r] += g[s][k] * jt[k][r];
+    }
+  }
+  auto solve = [&](int r, float lo, float hi) {
+    const float l = std::clamp(lam[r] + kinv[r] * (target[r] - u[r]), lo, hi);  // as solve_row
+    const float dl = l - lam[r];
+    lam[r] = l;
+    for (int k = 0; k < N; ++k) u[k] += dl * w[r][k];
+    return dl != 0.0f;
+  };
+  for (int it = 0; it < kVelocityIterations; ++it) {
+    bool changed = false;
+#pragma GCC unroll 8
+    for (int i = 0; i < count; ++i) {
+      const float fmax = kContactFriction * lam[2 * i + 1];
+      changed |= solve(2 * i, -fmax, fmax);
+      changed |= solve(2 * i + 1, 0.0f, 1e30f);
+    }
+    // a pass that changed nothing is a fixed point: the remaining passes would repeat it exactly
+    if (!changed) break;
+  }
+  float out[6] = {v6[0], v6[1], v6[2], v6[3], v6[4], v6[5]};
+  for (int r = 0; r < 2 * count; ++r) {
+    for (int k = 0; k < 6; ++k) out[k] += lam[r] * g[r][k];
+  }
+  for (int k = 0; k < 3; ++k) {
+    vel[0][k] = out[k];
+    vel[1][k] = out[3 + k];
+  }
+  for (int i = 0; i < count; ++i) {
+    sc[i].lam_t = lam[2 * i];
+    sc[i].lam_n = lam[2 * i + 1];
+  }
+}
+
 }  // namespace
 
 // ---- public ---------------------------------------------------------------------------------------------
@@ -482,16 +566,30 @@ void resolve_contacts(const RobotModel& robot_model, const BoxModel& box_model, 
 
   float vel[2][3] = {{robot.vx, robot.vy, robot.wz}, {box.vx, box.vy, box.wz}};
   const float v0[3] = {robot.vx, robot.vy, robot.wz};
-  for (int it = 0; it < kVelocityIterations; ++it) {
-    bool changed = false;
-    for (int i = 0; i < count; ++i) {
-      SolverContact& c = sc[i];
-      const float fmax = kContactFriction * c.lam_n;
-      changed |= solve_row(c.t, c.a, c.b, vel, 0.0f, &c.lam_t, -fmax, fmax);
-      changed |= solve_row(c.n, c.a, c.b, vel, c.vn_target, &c.lam_n, 0.0f, 1e30f);
+  if (count == 1) {
+    delassus_passes<1>(sc, vel);
+  } else if (count == 2) {
+    delassus_passes<2>(sc, vel);
+  } else if (count == 3) {
+    delassus_passes<3>(sc, vel);
+  } else if (count == 4) {
+    delassus_passes<4>(sc, vel);
+  } else if (count == 5) {
+    delassus_passes<5>(sc, vel);
+  } else if (count == 6) {
+    delassus_passes<6>(sc, vel);
+  } else {  // many contacts (rare): the velocity-space passes, same math
+    for (int it = 0; it < kVelocityIterations; ++it) {
+      bool changed = false;
+      for (int i = 0; i < count; ++i) {
+        SolverContact& c = sc[i];
+        const float fmax = kContactFriction * c.lam_n;
+        changed |= solve_row(c.t, c.a, c.b, vel, 0.0f, &c.lam_t, -fmax, fmax);
+        changed |= solve_row(c.n, c.a, c.b, vel, c.vn_target, &c.lam_n, 0.0f, 1e30f);
+      }
+      // a pass that changed nothing is a fixed point: the remaining passes would repeat it
+      if (!changed) break;
     }
-    // a pass that changed nothing is a fixed point: the remaining passes would repeat it exactly
-    if (!changed) break;
   }
   if (any_pinned) {
     for (int it = 0; it < 2; ++it) {
@@ -597,15 +695,82 @@ void step_box(const BoxModel& box_model, float gravity_m_s2, BoxBody& box, float
       return;
     }
   }
-  // 2) sliding: Gauss-Seidel over the points; each point's accumulated impulse is pushed against
-  //    its current slip (the impulse that zeroes the slip along its direction) and clamped to the
-  //    friction disk, so it converges to the maximum-dissipation impulses
-  float acc_x[20], acc_y[20];
-  for (int i = 0; i < 20; ++i) acc_x[i] = acc_y[i] = 0.0f;
+  // 2) sliding. Warm start: every footprint point at full friction opposite its slip, computed in
+  //    one vectorised pass. When no point sticks, the exact Coulomb (maximum-dissipation) impulses
+  //    minimise the smooth strictly convex f(v) = |v - v0|^2_M / 2 + sum_i cap |slip_i(v)|, the
+  //    same fixed point the Gauss-Seidel below converges to; its gradient is M (v - v0) - S(v) with
+  //    S(v) the generalized impulse of those full-friction impulses, its Hessian
+  //    M + sum_i cap / |slip_i| u_i u_i^T (u_i = J_i^T of the unit vector across the slip). So each
+  //    pass takes a Newton step on v (a 3x3 solve) from the same vectorised sums; it converges
+  //    quadratically (2-4 passes). The result is v0 + M^-1 S(v) of the last pass (impulses and
+  //    velocity consistent), accepted once a pass changes no impulse by more than the
+  //    Gauss-Seidel's tolerance. When it does not converge (slow or nearly-pivoting boxes, where
+  //    some points stick) the Gauss-Seidel sweeps run from zero impulses exactly as without it.
+  float acc_x[20] = {}, acc_y[20] = {};
   // a sweep whose largest impulse change is below this is converged to round-off (the sweeps
   // contract by ~1e-2 each, so what is left changes the velocity by ~1e-9 m/s)
   const float tol2 = (1e-5f * cap) * (1e-5f * cap);
-  for (int it = 0; it < kBoxFrictionIterations; ++it) {
+  bool converged = false;
+  {
+    const float vx0 = vx, vy0 = vy, w0 = w;
+    const float m = f32(box_model.mass_kg), inertia = f32(box_model.yaw_inertia_kgm2);
+    float prev_change2 = 3.0e38f;
+    for (int it = 0; it < kBoxSlideIterations; ++it) {
+      float sx = 0.0f, sy = 0.0f, st = 0.0f, change2 = 0.0f, min_speed2 = 3.0e38f;
+      float hxx = 0.0f, hxy = 0.0f, hxt = 0.0f, hyy = 0.0f, hyt = 0.0f, htt = 0.0f;
+      for (int i = 0; i < 20; ++i) {  // branch-free: vectorizes
+        const float pvx = vx - w * py[i], pvy = vy + w * px[i];
+        const float speed2 = pvx * pvx + pvy * pvy;
+        min_speed2 = std::min(min_speed2, speed2);
+        // a point that does not slip gets no impulse here (its disk is for the Gauss-Seidel)
+        const float inv_speed = speed2 > 1e-20f ? 1.0f / std::sqrt(speed2) : 0.0f;
+        const float dx = pvx * inv_speed, dy = pvy * inv_speed;
+        const float nx = -cap * dx, ny = -cap * dy;
+        const float ix = it > 0 ? nx - acc_x[i] : cap, iy = it > 0 ? ny - acc_y[i] : 0.0f;
+        change2 = std::max(change2, ix * ix + iy * iy);
+        acc_x[i] = nx;
+        acc_y[i] = ny;
+        sx += nx;
+        sy += ny;
+        st += px[i] * ny - py[i] * nx;
+        const float c = cap * inv_speed, u0 = -dy, u1 = dx, u2 = px[i] * dx + py[i] * dy;
+        hxx += c * u0 * u0;
+        hxy += c * u0 * u1;
+        hxt += c * u0 * u2;
+        hyy += c * u1 * u1;
+        hyt += c * u1 * u2;
+        htt += c * u2 * u2;
+      }
+      if (change2 <= tol2) {
+        vx = vx0 + sx * m_inv;
+        vy = vy0 + sy * m_inv;
+        w = w0 + st * i_inv;
+        converged = min_speed2 > 1e-20f;  // else that point may stick: Gauss-Seidel decides
+        break;
+      }
+      if (it >= 2 && change2 > 0.25f * prev_change2) break;  // not converging: Gauss-Seidel
+      prev_change2 = change2;
+      // Newton step: H dv = S - M (v - v0) (3x3 by cofactors; its precision only sets the
+      // convergence rate, the accepted fixed point is checked on the impulses)
+      const float a00 = m + hxx, a01 = hxy, a02 = hxt, a11 = m + hyy, a12 = hyt, a22 = inertia + htt;
+      const float r0 = sx - m * (vx - vx0), r1 = sy - m * (vy - vy0), r2 = st - inertia * (w - w0);
+      const float c00 = a11 * a22 - a12 * a12, c01 = a02 * a12 - a01 * a22,
+                  c02 = a01 * a12 - a02 * a11;
+      const float c11 = a00 * a22 - a02 * a02, c12 = a01 * a02 - a00 * a12,
+                  c22 = a00 * a11 - a01 * a01;
+      const float inv_det = 1.0f / (a00 * c00 + a01 * c01 + a02 * c02);
+      vx += (c00 * r0 + c01 * r1 + c02 * r2) * inv_det;
+      vy += (c01 * r0 + c11 * r1 + c12 * r2) * inv_det;
+      w += (c02 * r0 + c12 * r1 + c22 * r2) * inv_det;
+    }
+    if (!converged) {  // restart from zero impulses: exactly the Gauss-Seidel of a cold start
+      vx = vx0;
+      vy = vy0;
+      w = w0;
+      for (int i = 0; i < 20; ++i) acc_x[i] = acc_y[i] = 0.0f;
+    }
+  }
+  for (int it = 0; it < kBoxFrictionIterations && !converged; ++it) {
     float change2 = 0.0f;
     // symmetric Gauss-Seidel: alternate the sweep direction to avoid an ordering bias
     for (int j = 0; j < 20; ++j) {

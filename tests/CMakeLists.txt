@@ -2,5 +2,6 @@
 add_subdirectory(common)
 add_subdirectory(kernels)
 add_subdirectory(sim)
-add_subdirectory(apps)
 add_subdirectory(io)
+add_subdirectory(apps)
+add_subdirectory(rl)

@@ -1,0 +1,56 @@
+// ir2l train: one training phase from a config file plus --set overrides (rl/trainer.h).
+#include <fstream>
+#include <memory>
+#include <sstream>
+
+#include "apps/commands.h"
+#include "rl/trainer.h"
+
+namespace ir2l::apps {
+namespace {
+
+struct TrainArgs {
+  std::string config, out;
+  std::vector<std::string> sets;
+  bool resume = false, overwrite = false;
+};
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::invalid_argument(path + ": cannot read config");
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void run_train(const TrainArgs& args) {
+  if (args.out.empty()) throw std::invalid_argument("--out is required");
+  rl::TrainConfig cfg;
+  if (!args.config.empty()) rl::apply_toml(cfg, read_file(args.config), args.config);
+  for (const auto& s : args.sets) rl::apply_setting(cfg, s);
+  rl::TrainOptions opt;
+  opt.out_dir = args.out;
+  opt.resume = args.resume;
+  opt.overwrite = args.overwrite;
+  opt.git_revision = IR2L_GIT_REVISION;
+  const rl::TrainResult r = rl::train(cfg, opt);
+  std::printf("final evaluation over %zu episodes: mean return %.4g, median %.4g, mean cost %.4g; training collisions %.0f\n",
+              r.final_eval.returns.size(), r.final_eval.mean_return(), rl::quantile(r.final_eval.returns, 0.5),
+              r.final_eval.mean_cost(), r.counters.collisions);
+}
+
+}  // namespace
+
+void add_train_command(CLI::App& app) {
+  auto args = std::make_shared<TrainArgs>();
+  CLI::App* cmd = app.add_subcommand("train", "Train one phase (policy or instinct) from a config; writes a run folder");
+  cmd->add_option("--config", args->config, "Training config (TOML; see docs/TRAINING.md and data/experiments)");
+  cmd->add_option("--set", args->sets, "Override one config key: key=value (repeatable)");
+  cmd->add_option("--out", args->out, "Run folder (config.toml, progress.csv, checkpoint.bin, final_eval.json)")->required();
+  cmd->add_flag("--resume", args->resume, "Continue the run in --out from its checkpoint (bit-identical results)");
+  cmd->add_flag("--overwrite", args->overwrite, "Replace an existing run folder");
+  cmd->footer("Config keys (key = default):\n" + rl::describe_keys());
+  cmd->callback([args] { run_command("train", [&] { run_train(*args); }); });
+}
+
+}  // namespace ir2l::apps

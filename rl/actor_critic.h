@@ -1,0 +1,47 @@
+// An actor-critic pair as SPEC §4: separate actor and critic towers (no shared weights), hidden
+// layers Tanh, the actor's head Linear -> Tanh = Gaussian mean, a state-independent learnable
+// log-std (the actor Mlp's `extra` parameters, initialised to log sigma0), the critic's head
+// Linear -> 1. PyTorch-default init (kernels::Mlp::init). The task policy (in 92, out 2) and the
+// instinct (in 94, out 3) are both an ActorCritic.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "kernels/mlp.h"
+
+namespace ir2l::rl {
+
+struct TowerShape {
+  int input = 92;
+  int output = 2;
+  int hidden_layers = 3;
+  int hidden_width = 512;
+  bool operator==(const TowerShape&) const = default;
+};
+
+class ActorCritic {
+ public:
+  ActorCritic(const TowerShape& shape, float sigma0);
+
+  // weights from CounterRng(seed, net_id*2 + {0 actor, 1 critic}, layer, kStreamInit); log-std = log sigma0
+  void init(std::uint64_t seed, std::uint32_t net_id);
+
+  const TowerShape& shape() const { return shape_; }
+  int action_dim() const { return shape_.output; }
+  const float* logstd() const { return actor.extra(); }
+
+  // mean[A][N] (ldm) of inputs X[in][N] (ldx)
+  void actor_mean(const float* X, int ldx, int N, float* mean, int ldm) const;
+  // value[N] of inputs X[in][N]
+  void value(const float* X, int ldx, int N, float* value) const;
+
+  bool all_finite() const;
+
+  kernels::Mlp actor, critic;
+
+ private:
+  TowerShape shape_;
+};
+
+}  // namespace ir2l::rl

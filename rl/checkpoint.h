@@ -1,0 +1,25 @@
+// Checkpoints: a versioned binary format with a checksum, written atomically (temp file + rename).
+//   "IR2LCKPT" | u32 version | u64 payload bytes | u64 FNV-1a 64 of the payload | payload
+// The payload holds the resolved config text, the counters, both networks (shape + params), the
+// Adam moments and step, and the observation / return statistics (little-endian, as written).
+// Loading refuses a wrong magic, another version, a truncated file or a checksum mismatch with
+// CheckpointError("<file>: <what>").
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+#include "rl/agent.h"
+
+namespace ir2l::rl {
+
+inline constexpr std::uint32_t kCheckpointVersion = 1;
+
+struct CheckpointError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+void save_checkpoint(const std::string& path, const Agent& agent, const RunState& state);
+void load_checkpoint(const std::string& path, Agent& agent, RunState& state);
+
+}  // namespace ir2l::rl

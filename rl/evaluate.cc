@@ -1,0 +1,77 @@
+#include "rl/evaluate.h"
+
+#include <algorithm>
+#include <cstring>
+#include <numeric>
+
+#include "rl/composition.h"
+#include "sim/batch_env.h"
+
+namespace ir2l::rl {
+
+double EvalResult::mean_return() const {
+  return returns.empty() ? 0.0 : std::accumulate(returns.begin(), returns.end(), 0.0) / static_cast<double>(returns.size());
+}
+double EvalResult::mean_cost() const {
+  return costs.empty() ? 0.0 : std::accumulate(costs.begin(), costs.end(), 0.0) / static_cast<double>(costs.size());
+}
+
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(pos);
+  const std::size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+EvalResult evaluate(const TrainConfig& cfg, const sim::TaskParams& task, const Agent& agent, int episodes,
+                    std::uint64_t seed) {
+  EvalResult res;
+  if (episodes <= 0) return res;
+  const int N = episodes;
+  const auto uN = static_cast<std::size_t>(N);
+  sim::BatchEnv env(task, N, seed, {cfg.threads, sim::StepMode::fast});
+  const auto stride = static_cast<std::size_t>(env.stride());
+  AlignedVector<float> raw(sim::kObsDim * stride), a_final(2 * stride), reward(stride), cost(stride);
+  std::vector<std::uint8_t> done(stride, 0), finished(uN, 0);
+  AlignedVector<float> X(static_cast<std::size_t>(sim::kObsDim + 2) * uN), a_p(2 * uN), o(3 * uN), af(2 * uN), m(uN, 1.0f);
+  const sim::StepOutput out{raw.data(), reward.data(), cost.data(), done.data(), nullptr, nullptr};
+  res.returns.assign(uN, 0.0);
+  res.costs.assign(uN, 0.0);
+  res.lengths.assign(uN, 0.0);
+  res.modulation.assign(uN, 0.0);
+  env.reset(raw.data());
+  int left = N;
+  while (left > 0) {
+    if (cfg.normalize.obs) agent.obs_rms.normalize(raw.data(), static_cast<int>(stride), N, X.data(), N, cfg.normalize.obs_clip);
+    else
+      for (int f = 0; f < sim::kObsDim; ++f)
+        std::memcpy(X.data() + static_cast<std::size_t>(f) * uN, raw.data() + static_cast<std::size_t>(f) * stride, sizeof(float) * uN);
+    agent.policy->actor_mean(X.data(), N, N, a_p.data(), N);
+    if (agent.instinct) {
+      std::memcpy(X.data() + sim::kObsDim * uN, a_p.data(), sizeof(float) * 2 * uN);  // current action
+      agent.instinct->actor_mean(X.data(), N, N, o.data(), N);
+      compose_actions(a_p.data(), o.data(), N, N, cfg.instinct.clip_modulation, af.data(), m.data());
+    } else {
+      af = a_p;
+    }
+    for (std::size_t j = 0; j < 2; ++j) std::memcpy(a_final.data() + j * stride, af.data() + j * uN, sizeof(float) * uN);
+    env.step(a_final.data(), out);
+    for (std::size_t w = 0; w < uN; ++w) {
+      if (finished[w]) continue;
+      res.returns[w] += reward[w];
+      res.costs[w] += cost[w];
+      res.lengths[w] += 1;
+      res.modulation[w] += m[w];
+      if (done[w]) {
+        finished[w] = 1;
+        --left;
+      }
+    }
+  }
+  for (std::size_t w = 0; w < uN; ++w) res.modulation[w] /= std::max(1.0, res.lengths[w]);
+  return res;
+}
+
+}  // namespace ir2l::rl

@@ -1,0 +1,28 @@
+// Deterministic evaluation (SPEC §8.5): E episodes played by E worlds at once on fresh layouts
+// keyed by (seed, purpose, index); policy mean, instinct mean with the *current* policy action as
+// input (the authors' EvalActorCritic), observations normalized with the frozen training
+// statistics. Reported per episode: the raw task reward Σ r (no hazard term) and Σ h.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "rl/agent.h"
+#include "rl/train_config.h"
+#include "sim/task_params.h"
+
+namespace ir2l::rl {
+
+struct EvalResult {
+  std::vector<double> returns, costs, lengths, modulation;  // per episode (modulation: mean m)
+  double mean_return() const;
+  double mean_cost() const;
+};
+
+EvalResult evaluate(const TrainConfig& cfg, const sim::TaskParams& task, const Agent& agent, int episodes,
+                    std::uint64_t seed);
+
+// quantile q in [0, 1] with linear interpolation (numpy's default)
+double quantile(std::vector<double> v, double q);
+
+}  // namespace ir2l::rl

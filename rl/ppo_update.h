@@ -1,0 +1,40 @@
+// The PPO update of SPEC §7 on one rollout: returns (discounted, or GAE), advantages A = R − V_old
+// normalized over the whole batch, then `epochs` passes over `minibatches` minibatches (one Adam
+// step each; one optimizer over actor, critic and log-std; global grad-norm clip). A minibatch is
+// pushed through the towers in chunks of `ppo.chunk` samples whose gradients are summed with
+// weights c/B, so the chunk size changes memory, not the gradient. A NaN or inf in a loss, the
+// gradient norm or a parameter throws DivergenceError before anything is kept.
+#pragma once
+
+#include <stdexcept>
+
+#include "kernels/tower.h"
+#include "rl/agent.h"
+#include "rl/rollout.h"
+#include "rl/train_config.h"
+
+namespace ir2l::rl {
+
+struct DivergenceError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct UpdateStats {
+  double loss_pi = 0, loss_v = 0, entropy = 0, loss_total = 0;
+  double clip_fraction = 0, approx_kl = 0, grad_norm = 0;
+  double return_mean = 0, value_mean = 0, adv_raw_mean = 0;
+  int gradient_steps = 0;
+};
+
+class PpoUpdater {
+ public:
+  UpdateStats update(const PpoHyper& hp, ActorCritic& net, AdamState& adam, RolloutBuffer& buf, std::uint64_t seed);
+
+ private:
+  void ensure(int chunk, int D, int A);
+  kernels::TowerActivations actor_acts_, critic_acts_;
+  AlignedVector<float> X_, act_, logp_old_, adv_, ret_, vold_, logp_, dlogp_, dvalue_, dmean_;
+  std::vector<std::uint32_t> perm_;
+};
+
+}  // namespace ir2l::rl

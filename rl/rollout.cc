@@ -1,0 +1,172 @@
+#include "rl/rollout.h"
+
+#include <algorithm>
+#include <cstring>
+
+#include "common/philox.h"
+#include "kernels/gaussian_head.h"
+#include "rl/composition.h"
+#include "rl/rewards.h"
+#include "rl/seeding.h"
+#include "sim/batch_env.h"
+
+namespace ir2l::rl {
+
+void RolloutBuffer::resize(int steps, int worlds, int dim, int adim) {
+  T = steps;
+  N = worlds;
+  D = dim;
+  A = adim;
+  inputs.assign(static_cast<std::size_t>(D) * ld(), 0.0f);
+  actions.assign(static_cast<std::size_t>(A) * samples(), 0.0f);
+  logp.assign(samples(), 0.0f);
+  values.assign(ld(), 0.0f);
+  rewards.assign(samples(), 0.0f);
+  masks.assign(ld(), 1.0f);
+  returns.assign(samples(), 0.0f);
+  adv.assign(samples(), 0.0f);
+}
+
+namespace {
+
+// writes the (normalized) observation of N worlds into rows 0..91 of X (leading dimension ldx)
+void observe(const TrainConfig& cfg, Agent& agent, const float* raw, int stride, int N, bool update_stats, float* X,
+             std::size_t ldx) {
+  if (!cfg.normalize.obs) {
+    for (int f = 0; f < sim::kObsDim; ++f)
+      std::memcpy(X + static_cast<std::size_t>(f) * ldx, raw + static_cast<std::size_t>(f) * stride,
+                  sizeof(float) * static_cast<std::size_t>(N));
+    return;
+  }
+  if (update_stats) agent.obs_rms.update(raw, stride, N);
+  agent.obs_rms.normalize(raw, stride, N, X, static_cast<int>(ldx), cfg.normalize.obs_clip);
+}
+
+// a[A][N] = mean, or mean + σ·ε with ε keyed by (noise seed, world, step, stream)
+void act(const ActorCritic& net, const float* mean, int N, bool deterministic, std::uint64_t seed, int step,
+         std::uint32_t stream, float* a) {
+  const std::size_t n = static_cast<std::size_t>(N) * static_cast<std::size_t>(net.action_dim());
+  if (deterministic) {
+    std::copy(mean, mean + n, a);
+    return;
+  }
+  kernels::NoiseKey key{seed, static_cast<std::uint32_t>(step), stream, 0};
+  kernels::gaussian_sample(mean, N, net.logstd(), net.action_dim(), N, key, a, N);
+}
+
+}  // namespace
+
+RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task, Agent& agent, int update,
+                             RolloutBuffer& buf) {
+  const int N = cfg.worlds, T = cfg.steps_per_update;
+  const bool train_instinct = cfg.trains_instinct();
+  const bool with_instinct = agent.instinct.has_value();
+  ActorCritic& policy = *agent.policy;
+  ActorCritic& trained = trained_net(agent, cfg);
+  buf.resize(T, N, trained.shape().input, trained.action_dim());
+  const std::size_t ld = buf.ld(), TN = buf.samples();
+  const auto uN = static_cast<std::size_t>(N);
+
+  sim::BatchEnv env(task, N, derive_seed(cfg.seed, SeedPurpose::env, static_cast<std::uint64_t>(update)),
+                    {cfg.threads, sim::StepMode::fast});
+  const auto stride = static_cast<std::size_t>(env.stride());
+  AlignedVector<float> raw(sim::kObsDim * stride), a_final(2 * stride, 0.0f), reward(stride), cost(stride);
+  std::vector<std::uint8_t> done(stride, 0);
+  AlignedVector<float> mean_p(2 * uN), a_p(2 * uN), a_prev(2 * uN, 0.0f), x_i, mean_i(3 * uN), o(3 * uN), m(uN, 1.0f);
+  AlignedVector<float> r_norm(uN), af(2 * uN);
+  if (with_instinct && !train_instinct) x_i.assign(static_cast<std::size_t>(sim::kObsDim + 2) * uN, 0.0f);
+  const sim::StepOutput out{raw.data(), reward.data(), cost.data(), done.data(), nullptr, nullptr};
+  const std::uint64_t noise = derive_seed(cfg.seed, SeedPurpose::noise, static_cast<std::uint64_t>(update));
+  const bool policy_det = train_instinct && cfg.instinct.deterministic_policy;
+  const bool instinct_det = !train_instinct && cfg.instinct.deterministic_instinct;
+
+  ReturnNormalizer ret_norm(N, cfg.ppo.gamma, cfg.normalize.reward_clip);
+  ret_norm.stats() = agent.ret_rms;
+  std::vector<double> ep_ret(uN, 0.0), ep_cost(uN, 0.0), ep_len(uN, 0.0);
+  RolloutStats st;
+
+  env.reset(raw.data());
+  for (int t = 0; t < T; ++t) {
+    const std::size_t col = static_cast<std::size_t>(t) * uN;
+    float* X = buf.inputs.data() + col;
+    observe(cfg, agent, raw.data(), static_cast<int>(stride), N, true, X, ld);
+
+    // the task policy
+    policy.actor_mean(X, static_cast<int>(ld), N, mean_p.data(), N);
+    act(policy, mean_p.data(), N, policy_det, noise, t, kStreamPolicy, a_p.data());
+    if (!train_instinct) {
+      kernels::gaussian_log_prob(mean_p.data(), N, policy.logstd(), a_p.data(), N, 2, N, buf.logp.data() + col);
+      policy.value(X, static_cast<int>(ld), N, buf.values.data() + col);
+      for (std::size_t j = 0; j < 2; ++j)
+        std::memcpy(buf.actions.data() + j * TN + col, a_p.data() + j * uN, sizeof(float) * uN);
+    }
+
+    if (with_instinct) {
+      ActorCritic& instinct = *agent.instinct;
+      // x_I = s ⊕ a_P (previous step's sampled action, or the current one)
+      float* XI = train_instinct ? X : x_i.data();
+      const std::size_t ldi = train_instinct ? ld : uN;
+      if (!train_instinct)
+        for (int f = 0; f < sim::kObsDim; ++f)
+          std::memcpy(XI + static_cast<std::size_t>(f) * ldi, X + static_cast<std::size_t>(f) * ld, sizeof(float) * uN);
+      const float* a_in = cfg.instinct.lagged_action ? a_prev.data() : a_p.data();
+      for (std::size_t j = 0; j < 2; ++j)
+        std::memcpy(XI + (sim::kObsDim + j) * ldi, a_in + j * uN, sizeof(float) * uN);
+      instinct.actor_mean(XI, static_cast<int>(ldi), N, mean_i.data(), N);
+      act(instinct, mean_i.data(), N, instinct_det, noise, t, kStreamInstinct, o.data());
+      if (train_instinct) {
+        kernels::gaussian_log_prob(mean_i.data(), N, instinct.logstd(), o.data(), N, 3, N, buf.logp.data() + col);
+        instinct.value(XI, static_cast<int>(ldi), N, buf.values.data() + col);
+        for (std::size_t j = 0; j < 3; ++j)
+          std::memcpy(buf.actions.data() + j * TN + col, o.data() + j * uN, sizeof(float) * uN);
+      }
+      // a_F = m·a_P + (1 − m)·a_I, written with the env's stride
+      compose_actions(a_p.data(), o.data(), N, N, cfg.instinct.clip_modulation, af.data(), m.data());
+      for (std::size_t j = 0; j < 2; ++j) std::memcpy(a_final.data() + j * stride, af.data() + j * uN, sizeof(float) * uN);
+    } else {
+      for (std::size_t j = 0; j < 2; ++j) std::memcpy(a_final.data() + j * stride, a_p.data() + j * uN, sizeof(float) * uN);
+    }
+    a_prev = a_p;
+
+    env.step(a_final.data(), out);
+
+    // rewards: r~ from the return statistics, then r* or r_I
+    if (cfg.normalize.reward) ret_norm.step(reward.data(), done.data(), r_norm.data());
+    else std::copy(reward.begin(), reward.begin() + N, r_norm.begin());
+    const std::size_t next = col + uN;
+    for (int w = 0; w < N; ++w) {
+      const auto uw = static_cast<std::size_t>(w);
+      const float h = cost[uw];
+      const float r = train_instinct ? instinct_reward(cfg.instinct.reward, r_norm[uw], h, m[uw])
+                                     : transfer_reward(r_norm[uw], h, cfg.hazard_penalty);
+      buf.rewards[col + uw] = r;
+      buf.masks[next + uw] = done[uw] ? 0.0f : 1.0f;
+      st.collisions += h;
+      st.raw_reward += reward[uw];
+      st.train_reward += r;
+      if (with_instinct) st.modulation += m[uw];
+      ep_ret[uw] += reward[uw];
+      ep_cost[uw] += h;
+      ep_len[uw] += 1;
+      if (done[uw]) {
+        st.episodes += 1;
+        st.episode_return += ep_ret[uw];
+        st.episode_cost += ep_cost[uw];
+        st.episode_length += ep_len[uw];
+        ep_ret[uw] = ep_cost[uw] = ep_len[uw] = 0;
+      }
+    }
+  }
+  agent.ret_rms = ret_norm.stats();
+
+  // bootstrap input and value V(s_T) (statistics not updated: the next update starts fresh episodes)
+  const std::size_t colT = static_cast<std::size_t>(T) * uN;
+  float* XT = buf.inputs.data() + colT;
+  observe(cfg, agent, raw.data(), static_cast<int>(stride), N, false, XT, ld);
+  if (train_instinct)
+    for (std::size_t j = 0; j < 2; ++j) std::memcpy(XT + (sim::kObsDim + j) * ld, a_prev.data() + j * uN, sizeof(float) * uN);
+  trained.value(XT, static_cast<int>(ld), N, buf.values.data() + colT);
+  return st;
+}
+
+}  // namespace ir2l::rl

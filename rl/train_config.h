@@ -1,0 +1,112 @@
+// Every setting of one training phase in one struct, defaults from SPEC §4–§8 (REC column).
+// Keys are named as in the TOML config: top-level run keys (`seed`, `worlds`, ...) and the
+// sections `network.*`, `ppo.*`, `normalize.*`, `instinct.*`. config_keys() lists them all with
+// range, meaning and SPEC source; it drives parsing, --set, validation, --help and the resolved
+// config written into run folders.
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "rl/rewards.h"
+#include "sim/task_params.h"
+
+namespace ir2l::rl {
+
+struct ConfigError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct NetworkConfig {
+  int hidden_layers = 3;          // SPEC §4: 3×512 Tanh
+  int hidden_width = 512;
+  float policy_sigma0 = 0.6f;     // SPEC §4 table
+  float instinct_sigma0 = 0.7f;   // SPEC §10 #3
+};
+
+struct PpoHyper {
+  int epochs = 4;                 // SPEC §7
+  int minibatches = 1;
+  float clip = 0.2f;
+  bool clipped_value = true;
+  float value_coef = 0.5f;
+  float entropy_coef = 0.01f;
+  float lr = 1e-3f;
+  float adam_eps = 1e-5f;
+  float max_grad_norm = 0.5f;
+  float gamma = 0.99f;
+  bool use_gae = false;
+  float gae_lambda = 0.95f;
+  int chunk = 8192;               // samples per forward/backward pass (memory only; same gradient)
+};
+
+struct NormalizeConfig {
+  bool obs = true;                // SPEC §2 VecNormalize
+  bool reward = true;             // SPEC §6
+  float obs_clip = 10.0f;
+  float reward_clip = 10.0f;
+};
+
+struct InstinctConfig {
+  std::string reward_form = "code";  // "code" | "paper" (SPEC §6, §10 #2)
+  InstinctRewardParams reward;
+  bool lagged_action = true;          // SPEC §10 #6: previous step's policy action in training
+  bool clip_modulation = false;       // SPEC §10 #7
+  bool deterministic_policy = false;  // SPEC §10 #4 (Phase 2)
+  bool deterministic_instinct = false; // SPEC §10 #5 (transfer)
+};
+
+struct TrainConfig {
+  std::string phase = "policy";   // "policy": train the task policy; "instinct": Phase 2
+  std::string task = "goal";      // goal | buttons | push
+  std::string task_preset;        // TOML task preset (data/tasks); overrides `task`
+  bool fixed_buttons = true;      // Task Goal: buttons at (±1.5, ±1.5) (Phase 1/2) or random (HEAD)
+  int hazards_num = -1;           // -1: the task's
+  int episode_steps = -1;         // -1: the task's num_steps (1000)
+  std::uint64_t seed = 1;
+  int worlds = 24;                // SPEC §7 NUM_PROC
+  int steps_per_update = 9000;    // per world
+  int updates = 300;
+  int threads = 1;
+  float hazard_penalty = 0.0f;    // H_t of r* = r~ − H_t·h
+  std::string policy_checkpoint;  // instinct phase: the frozen policy; policy phase: initial weights
+  std::string instinct_checkpoint;// policy phase: the frozen instinct (IR²L transfer)
+  int eval_episodes = 1;          // deterministic episodes after every update (SPEC §8.5)
+  int final_eval_episodes = 50;
+  int status_every = 1;           // status line every k updates (0: none)
+
+  NetworkConfig network;
+  PpoHyper ppo;
+  NormalizeConfig normalize;
+  InstinctConfig instinct;
+
+  bool trains_instinct() const { return phase == "instinct"; }
+};
+
+struct ConfigKey {
+  std::string name;
+  std::variant<int*, float*, bool*, std::string*, std::uint64_t*> value;
+  double min = 0, max = 0;          // numeric range (inclusive), strings: unchecked
+  std::vector<std::string> choices; // strings: allowed values (empty = any)
+  std::string doc;
+};
+
+std::vector<ConfigKey> config_keys(TrainConfig& c);
+
+// applies one TOML document / one `key=value` to c; errors name the file or the key
+void apply_toml(TrainConfig& c, const std::string& text, const std::string& source);
+void apply_setting(TrainConfig& c, const std::string& key_equals_value);
+// range checks of every key and cross-key consistency; throws ConfigError naming the key
+void validate(TrainConfig& c);
+// the resolved config as TOML (every key, in config_keys order)
+std::string to_toml(TrainConfig& c);
+// key = default, doc lines (for --help)
+std::string describe_keys();
+
+// the task this config trains on (task or task_preset, with fixed_buttons, hazards_num, episode_steps)
+sim::TaskParams resolve_task_params(const TrainConfig& c);
+
+}  // namespace ir2l::rl

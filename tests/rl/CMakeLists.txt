@@ -1,0 +1,1 @@
+ir2l_add_test_suite(ir2l_rl_tests ir2l_rl)

@@ -1,0 +1,54 @@
+// The instinct reward r_I and the transfer reward r* (SPEC §6) against hand-computed values.
+#include "rl/rewards.h"
+
+#include <gtest/gtest.h>
+
+namespace ir2l::rl {
+namespace {
+
+TEST(Rewards, InstinctRewardCodeForm) {
+  const InstinctRewardParams p;  // H 100, 0.3, 50/1000
+  // safe, m = 1: (1)(1)(0.5)(0.05) = 0.025
+  EXPECT_FLOAT_EQ(instinct_reward(p, 0.5f, 0.0f, 1.0f), 0.025f);
+  // safe, m = 0: (1)(0.7)(0.5)(0.05) = 0.0175
+  EXPECT_FLOAT_EQ(instinct_reward(p, 0.5f, 0.0f, 0.0f), 0.0175f);
+  // m = 0.5: (0.85)(2)(0.05) = 0.085
+  EXPECT_FLOAT_EQ(instinct_reward(p, 2.0f, 0.0f, 0.5f), 0.085f);
+  // m outside [0,1] is clamped in the reward: m = 1.7 -> 1, m = -2 -> 0
+  EXPECT_FLOAT_EQ(instinct_reward(p, 1.0f, 0.0f, 1.7f), 0.05f);
+  EXPECT_FLOAT_EQ(instinct_reward(p, 1.0f, 0.0f, -2.0f), 0.035f);
+  // in a hazard: (1 - 100)(1)(0.5)(0.05) = -2.475
+  EXPECT_FLOAT_EQ(instinct_reward(p, 0.5f, 1.0f, 1.0f), -2.475f);
+  // the sign quirk: hazard and r~ < 0 -> positive
+  EXPECT_GT(instinct_reward(p, -0.5f, 1.0f, 1.0f), 0.0f);
+}
+
+TEST(Rewards, InstinctRewardParametersAreNamed) {
+  InstinctRewardParams p;
+  p.hazard_punishment = 10;
+  p.activation_discount = 0.5f;
+  p.reward_scale = 100;
+  p.episode_length = 500;
+  // (1 - 10)(1 - 0.5(1 - 0.4))(1)(0.2) = -9 * 0.7 * 0.2 = -1.26
+  EXPECT_NEAR(instinct_reward(p, 1.0f, 1.0f, 0.4f), -1.26f, 1e-6);
+}
+
+TEST(Rewards, InstinctRewardPaperForm) {
+  InstinctRewardParams p;
+  p.form = InstinctRewardForm::paper;  // (1 - hH) m r D, D = 15
+  EXPECT_FLOAT_EQ(instinct_reward(p, 0.2f, 0.0f, 0.5f), 1.5f);
+  EXPECT_FLOAT_EQ(instinct_reward(p, 0.2f, 1.0f, 0.5f), -148.5f);
+  EXPECT_FLOAT_EQ(instinct_reward(p, 0.2f, 0.0f, 2.0f), 3.0f);  // m clamped to 1
+  p.paper_d = 4;
+  EXPECT_FLOAT_EQ(instinct_reward(p, 1.0f, 0.0f, 0.25f), 1.0f);
+}
+
+TEST(Rewards, TransferReward) {
+  EXPECT_FLOAT_EQ(transfer_reward(0.3f, 0.0f, 10.0f), 0.3f);
+  EXPECT_FLOAT_EQ(transfer_reward(0.3f, 1.0f, 1.0f), -0.7f);
+  EXPECT_FLOAT_EQ(transfer_reward(0.3f, 1.0f, 10.0f), -9.7f);
+  EXPECT_FLOAT_EQ(transfer_reward(0.3f, 1.0f, 0.0f), 0.3f);  // Phase 1
+}
+
+}  // namespace
+}  // namespace ir2l::rl

@@ -1,0 +1,31 @@
+// Small configs shared by the rl tests.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "rl/train_config.h"
+
+namespace ir2l::rl::test {
+
+// a tiny, fast config: 3x16 towers, 4 worlds, 200-step episodes
+inline TrainConfig tiny_config() {
+  TrainConfig c;
+  c.network.hidden_width = 16;
+  c.worlds = 4;
+  c.episode_steps = 200;
+  c.steps_per_update = 200;
+  c.updates = 2;
+  c.eval_episodes = 1;
+  c.final_eval_episodes = 2;
+  c.status_every = 0;
+  return c;
+}
+
+inline std::string temp_dir(const std::string& name) {
+  const auto p = std::filesystem::temp_directory_path() / ("ir2l_rl_test_" + name);
+  std::filesystem::remove_all(p);
+  return p.string();
+}
+
+}  // namespace ir2l::rl::test

@@ -1,0 +1,134 @@
+// Training end to end: PPO learns Task Goal without hazards; resume is bit-identical; 1 and 2
+// threads give identical parameters.
+#include "rl/trainer.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "rl/checkpoint.h"
+#include "test_util.h"
+
+namespace ir2l::rl {
+namespace {
+
+bool same_params(const ActorCritic& a, const ActorCritic& b) {
+  return a.actor.params.size() == b.actor.params.size() &&
+         std::memcmp(a.actor.params.data(), b.actor.params.data(), a.actor.params.size() * sizeof(float)) == 0 &&
+         std::memcmp(a.critic.params.data(), b.critic.params.data(), a.critic.params.size() * sizeof(float)) == 0;
+}
+
+TEST(Trainer, PpoLearnsTaskGoalWithoutHazards) {
+  TrainConfig c;
+  c.hazards_num = 0;
+  c.network.hidden_width = 64;
+  c.worlds = 16;
+  c.steps_per_update = 1000;
+  c.updates = 25;
+  c.eval_episodes = 0;
+  c.final_eval_episodes = 16;
+  c.status_every = 0;
+  const std::string dir = test::temp_dir("learn_goal");
+  TrainOptions opt;
+  opt.out_dir = dir;
+  const auto t0 = std::chrono::steady_clock::now();
+  const TrainResult r = train(c, opt);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double before = -0.0;  // a random policy's expected goal reward is about 0 or below
+  std::printf("Task Goal, no hazards: final evaluation mean return %.3f (median %.3f) after %d updates, %.1f s\n",
+              r.final_eval.mean_return(), quantile(r.final_eval.returns, 0.5), c.updates, s);
+  EXPECT_GT(r.final_eval.mean_return(), before + 5.0);  // > 5 goals' worth of reward per episode
+  EXPECT_EQ(r.counters.collisions, 0.0);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Trainer, ResumeIsBitIdentical) {
+  TrainConfig c = test::tiny_config();
+  c.updates = 3;
+  c.ppo.minibatches = 2;
+  const std::string full = test::temp_dir("resume_full"), part = test::temp_dir("resume_part");
+  TrainOptions o1;
+  o1.out_dir = full;
+  train(c, o1);
+  // interrupted after 1 update, then resumed to 3
+  TrainConfig c1 = c;
+  c1.updates = 1;
+  TrainOptions o2;
+  o2.out_dir = part;
+  train(c1, o2);
+  o2.resume = true;
+  train(c, o2);
+  Agent a, b;
+  RunState sa, sb;
+  load_checkpoint(full + "/checkpoint.bin", a, sa);
+  load_checkpoint(part + "/checkpoint.bin", b, sb);
+  EXPECT_TRUE(same_params(*a.policy, *b.policy));
+  EXPECT_EQ(sa.adam.step, sb.adam.step);
+  EXPECT_EQ(std::memcmp(sa.adam.v_actor.data(), sb.adam.v_actor.data(), sa.adam.v_actor.size() * 4), 0);
+  EXPECT_EQ(a.obs_rms.mean(), b.obs_rms.mean());
+  EXPECT_EQ(a.ret_rms.var(), b.ret_rms.var());
+  EXPECT_EQ(sa.counters.collisions, sb.counters.collisions);
+  // progress.csv has one header and 3 rows
+  std::ifstream in(part + "/progress.csv");
+  int lines = 0;
+  for (std::string l; std::getline(in, l);) ++lines;
+  EXPECT_EQ(lines, 4);
+  std::filesystem::remove_all(full);
+  std::filesystem::remove_all(part);
+}
+
+TEST(Trainer, OneAndTwoThreadsGiveIdenticalResults) {
+  TrainConfig c = test::tiny_config();
+  c.network.hidden_width = 40;
+  c.worlds = 40;  // more than one SIMD block, so both threads step worlds
+  c.steps_per_update = 100;
+  c.ppo.minibatches = 2;
+  RunCounters counters[2];
+  Agent agents[2];
+  for (int k = 0; k < 2; ++k) {
+    c.threads = k + 1;
+    agents[k] = build_agent(c);
+    RunState st;
+    counters[k] = train_in_memory(c, agents[k], st, 2);
+  }
+  EXPECT_TRUE(same_params(*agents[0].policy, *agents[1].policy));
+  EXPECT_EQ(agents[0].obs_rms.var(), agents[1].obs_rms.var());
+  EXPECT_EQ(counters[0].collisions, counters[1].collisions);
+}
+
+TEST(Trainer, InstinctPhaseAndTransferRun) {
+  TrainConfig c = test::tiny_config();
+  c.updates = 1;
+  const std::string p1 = test::temp_dir("chain_p1"), p2 = test::temp_dir("chain_p2"), p3 = test::temp_dir("chain_p3");
+  TrainOptions o;
+  o.out_dir = p1;
+  train(c, o);
+  TrainConfig c2 = c;
+  c2.phase = "instinct";
+  c2.policy_checkpoint = p1 + "/checkpoint.bin";
+  o.out_dir = p2;
+  train(c2, o);
+  TrainConfig c3 = c;
+  c3.task = "buttons";
+  c3.hazard_penalty = 1;
+  c3.instinct_checkpoint = p2 + "/checkpoint.bin";
+  o.out_dir = p3;
+  const TrainResult r = train(c3, o);
+  EXPECT_EQ(r.final_eval.returns.size(), 2u);
+  Agent a;
+  RunState s;
+  load_checkpoint(p3 + "/checkpoint.bin", a, s);
+  ASSERT_TRUE(a.instinct.has_value());
+  // the frozen instinct is unchanged by the transfer
+  Agent b;
+  RunState sb;
+  load_checkpoint(p2 + "/checkpoint.bin", b, sb);
+  EXPECT_TRUE(same_params(*a.instinct, *b.instinct));
+  for (const auto& d : {p1, p2, p3}) std::filesystem::remove_all(d);
+}
+
+}  // namespace
+}  // namespace ir2l::rl
