@@ -14,10 +14,12 @@
 #include <vector>
 
 #include "apps/commands.h"
+#include "common/atomic_file.h"
 #include "common/philox.h"
 #include "kernels/bandwidth.h"
 #include "kernels/peak.h"
 #include "kernels/workloads.h"
+#include "rl/trainer.h"
 #include "sim/batch_env.h"
 
 namespace ir2l::apps {
@@ -27,8 +29,11 @@ using nlohmann::json;
 
 struct BenchArgs {
   bool json_out = false;
+  std::string csv;
   int threads = 2, worlds = 16384, env_steps = 50, batch = 4096, repeats = 5;
   double bandwidth_mib = 256;
+  int train_updates = 2, paper_steps = 250;
+  bool no_train = false;
   std::string tasks = "goal,buttons,push";
 };
 
@@ -164,9 +169,49 @@ void run_bench(const BenchArgs& a) {
     kernels::PpoUpdateWorkload ppo(a.batch);
     report["ppo_update_sample_epochs_per_s"] = kernel_entry("PPO update (instinct actor + critic)", ppo, a.batch);
   }
+  if (!a.no_train) {
+    // end to end: rollout + PPO update of a policy on Task Goal (Phase 1), timed over whole updates
+    auto train_rate = [&](const char* label, int width, int worlds, int steps, int updates) {
+      progress(std::string("end-to-end training, ") + label);
+      rl::TrainConfig cfg;
+      cfg.task = "goal";
+      cfg.threads = a.threads;
+      cfg.worlds = worlds;
+      cfg.steps_per_update = steps;
+      cfg.network.hidden_width = width;
+      cfg.eval_episodes = 0;
+      cfg.final_eval_episodes = 0;
+      cfg.status_every = 0;
+      rl::Agent agent = rl::build_agent(cfg);
+      rl::RunState state;
+      const auto t0 = std::chrono::steady_clock::now();
+      const rl::RunCounters c = rl::train_in_memory(cfg, agent, state, updates);
+      const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      return json{{"samples_per_s", c.samples / dt}, {"tower", std::to_string(3) + "x" + std::to_string(width)},
+                  {"worlds", worlds}, {"steps_per_update", steps}, {"updates", updates}, {"seconds", dt}};
+    };
+    report["training_samples_per_s"] = {
+        {"small", train_rate("small size (3x64, 16 worlds x 1000 steps)", 64, 16, 1000, a.train_updates)},
+        {"paper", train_rate("paper size (3x512, 24 worlds)", 512, 24, a.paper_steps, 1)}};
+  }
   report["load_average_end"] = load_average();
   progress("done\n");
 
+  if (!a.csv.empty()) {
+    // one row per figure: what, fast, plain, ratio, fraction of its limit, the limit's name
+    AtomicFile file(a.csv, true);
+    std::ostream& o = file.stream();
+    o << "figure,fast,plain,ratio,fraction_of_limit,limit,threads,cpu\n";
+    for (auto& [task, e] : report["env_steps_per_s"].items())
+      o << "env_steps_per_s_" << task << "," << e["fast"] << "," << e["plain"] << "," << e["ratio"] << ","
+        << e["fraction_of_memory_bandwidth"] << ",memory_bandwidth," << a.threads << ",\"" << cpu_model() << "\"\n";
+    for (const char* key : {"dense_512x512_tanh_samples_per_s", "inference_samples_per_s", "ppo_update_sample_epochs_per_s"}) {
+      const json& e = report[key];
+      o << key << "," << e["fast"] << "," << e["plain"] << "," << e["ratio"] << "," << e["fraction_of_fma_peak"]
+        << ",fma_peak," << a.threads << ",\"" << cpu_model() << "\"\n";
+    }
+    file.commit();
+  }
   if (a.json_out) {
     std::cout << report.dump(2) << "\n";
     return;
@@ -185,8 +230,12 @@ void run_bench(const BenchArgs& a) {
     std::printf("%-44s %14.4g %14.4g %7.1fx %11.1f%%\n", key, e["fast"].get<double>(), e["plain"].get<double>(),
                 e["ratio"].get<double>(), 100 * e["fraction_of_fma_peak"].get<double>());
   }
+  if (report.contains("training_samples_per_s"))
+    for (auto& [size, e] : report["training_samples_per_s"].items())
+      std::printf("%-44s %14.4g %14s %8s %12s\n", ("training samples/s, " + size + " (" + e["tower"].get<std::string>() + ")").c_str(),
+                  e["samples_per_s"].get<double>(), "-", "-", "-");
   std::printf("(env: of memory bandwidth, bytes moved per step / measured triad bandwidth; kernels: of the "
-              "measured FMA peak)\n");
+              "measured FMA peak; training: rollout + PPO update of a Task Goal policy, no plain twin)\n");
 }
 
 }  // namespace
@@ -195,6 +244,7 @@ void add_bench_command(CLI::App& app) {
   auto args = std::make_shared<BenchArgs>();
   CLI::App* cmd = app.add_subcommand("bench", "Throughput of the simulator and the kernels beside their twins and limits");
   cmd->add_flag("--json", args->json_out, "Print one JSON object instead of the table");
+  cmd->add_option("--csv", args->csv, "Also write the figures as CSV to this file (replaced)");
   cmd->add_option("--threads", args->threads, "OpenMP threads")->capture_default_str();
   cmd->add_option("--worlds", args->worlds, "Worlds per env benchmark")->capture_default_str();
   cmd->add_option("--env-steps", args->env_steps, "Env steps per timed repeat")->capture_default_str();
@@ -202,6 +252,11 @@ void add_bench_command(CLI::App& app) {
   cmd->add_option("--repeats", args->repeats, "Timed repeats per figure (median reported)")->capture_default_str();
   cmd->add_option("--bandwidth-mib", args->bandwidth_mib, "Array size of the bandwidth triad (MiB each)")
       ->capture_default_str();
+  cmd->add_option("--train-updates", args->train_updates, "Updates timed for the small end-to-end figure")
+      ->capture_default_str();
+  cmd->add_option("--paper-steps", args->paper_steps,
+                  "Steps per world of the one paper-size update timed (24 worlds, 3x512)")->capture_default_str();
+  cmd->add_flag("--no-train", args->no_train, "Skip the end-to-end training figures");
   cmd->add_option("--tasks", args->tasks, "Comma-separated tasks for the env figures")->capture_default_str();
   cmd->callback([args] { run_command("bench", [&] { run_bench(*args); }); });
 }

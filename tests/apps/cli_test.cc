@@ -180,7 +180,8 @@ TEST_F(Cli, RolloutReportsThroughput) {
 }
 
 TEST_F(Cli, BenchJsonHasEveryFigureAtTinySize) {
-  const Result r = run("bench --json --threads 1 --worlds 32 --env-steps 2 --batch 32 --repeats 1 --bandwidth-mib 8");
+  const Result r = run("bench --json --threads 1 --worlds 32 --env-steps 2 --batch 32 --repeats 1 --bandwidth-mib 8 "
+                       "--train-updates 1 --paper-steps 4");
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   for (const char* key : {"machine", "workload", "env_steps_per_s", "dense_512x512_tanh_samples_per_s",
@@ -199,6 +200,8 @@ TEST_F(Cli, BenchJsonHasEveryFigureAtTinySize) {
     EXPECT_GT(j[key]["fraction_of_fma_peak"].get<double>(), 0);
   }
   EXPECT_EQ(j["workload"]["env_worlds"].get<int>(), 32);
+  EXPECT_GT(j["training_samples_per_s"]["small"]["samples_per_s"].get<double>(), 0);
+  EXPECT_GT(j["training_samples_per_s"]["paper"]["samples_per_s"].get<double>(), 0);
 }
 
 TEST_F(Cli, BenchRejectsBadSizes) {
