@@ -3,6 +3,7 @@
 #include "sim/task_preset.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -108,7 +109,8 @@ class TaskPresetFiles : public ::testing::Test {
  protected:
   void SetUp() override {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() / (std::string("ir2l_task_preset_test_") + info->name());
+    dir_ = fs::temp_directory_path() /
+           (std::string("ir2l_task_preset_test_") + std::to_string(::getpid()) + "_" + info->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
