@@ -16,6 +16,7 @@ void add_train_command(CLI::App& app);
 void add_pipeline_command(CLI::App& app);
 void add_eval_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
+void add_sweep_command(CLI::App& app);
 
 // runs `body`; prints "ir2l <name>: <what>" and exits 2 on any exception
 void run_command(const std::string& name, const std::function<void()>& body);

@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
   ir2l::apps::add_pipeline_command(app);
   ir2l::apps::add_eval_command(app);
   ir2l::apps::add_bench_command(app);
+  ir2l::apps::add_sweep_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,0 +1,85 @@
+// Sweeps over the Phase-2 (instinct) stage's config keys — the instinct reward's H
+// (`instinct.hazard_punishment`) and D (`instinct.paper_d` / `instinct.activation_discount`) first
+// of all — times seeds (docs/SWEEPS.md).
+//
+//   DIR/sweep.json                 the sweep's spec (preset text, grid, random ranges, seeds, shard)
+//   DIR/phase1/                    ONE Phase-1 policy per sweep, shared by every trial
+//   DIR/baseline/seed<k>/          the random baseline on Task Buttons, once per seed (the yardstick)
+//   DIR/trials/<k1>=<v1>,...,seed=<k>/{phase2,transfer}/ + trial.json (the marker, written last)
+//   DIR/sweep.csv                  one row per finished trial, rewritten atomically after each trial
+//
+// A trial = Phase 2 with the trial's settings (and seed) from DIR/phase1/best.bin, then IR²L
+// transfer to Task Buttons with that instinct. Every setting is checked (apply_setting + validate
+// on a scratch config) before anything is written. Running the same sweep again skips finished
+// trials and redoes unfinished ones; a DIR holding another sweep is refused untouched.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace ir2l::rl {
+
+struct SweepOptions {
+  std::string preset;                 // name (data/experiments/NAME.toml) or file
+  std::vector<std::string> grid;      // "KEY=v1,v2,..." (cartesian product, in the order given)
+  std::vector<std::string> random;    // "KEY=lo:hi" (uniform; integer keys rounded)
+  int random_trials = 0;              // points drawn from `random` (required with it)
+  std::uint64_t random_seed = 1;      // the draw's seed (part of the spec)
+  int seeds = 1;                      // trial seeds 1..seeds
+  std::string out_dir;
+  int jobs = 0;                       // worker threads; 0: cores / threads per trial
+  bool overwrite = false;             // delete a sweep folder in DIR (same or another sweep) and start afresh
+  std::string shard;                  // "k/n": the k-th slice (1-based) of the trial list; "" = all
+  int max_trials = -1;                // tests: start at most this many trials, then stop (a simulated kill)
+  std::string git_revision = "unknown";
+  bool quiet = false;
+};
+
+struct SweepReport {
+  int trials_total = 0;    // in this shard
+  int trials_run = 0;      // trained in this invocation
+  int trials_skipped = 0;  // already finished (marker present)
+  std::string csv_path;
+};
+
+// one trial: its settings (key, value text) in grid order, and its seed
+struct SweepTrial {
+  std::vector<std::pair<std::string, std::string>> settings;
+  std::uint64_t seed = 1;
+  std::string name() const;  // "k1=v1,k2=v2,seed=<seed>"
+};
+
+// the trial list of the options (checked: unknown keys, malformed values, empty grids, bad shard);
+// throws ConfigError naming the key
+std::vector<SweepTrial> sweep_trials(const SweepOptions& opt);
+
+// reads a sweep file (TOML) into o — `[sweep]` preset, seeds, trials, random_seed, jobs;
+// `[[grid]]` key, values; `[[random]]` key, lo, hi — appending its grid and random ranges before
+// the ones already in o (command-line flags add to the file). Throws ConfigError naming file and line.
+void load_sweep_file(const std::string& path, SweepOptions& o);
+
+// parses "k/n" (1 <= k <= n); throws ConfigError
+std::pair<int, int> parse_shard(const std::string& s);
+
+SweepReport run_sweep(const SweepOptions& opt);
+
+// combines shard folders of one sweep (identical sweep.json but for the shard) into out_dir:
+// copies phase1, baselines and trial folders and writes sweep.json and sweep.csv
+void merge_sweeps(const std::vector<std::string>& dirs, const std::string& out_dir, bool overwrite);
+
+// the table of a sweep folder: columns (swept keys, seed, figures, wall_s, run_folder) and one row
+// of value texts per finished trial, from the run folders (what sweep.csv holds)
+struct SweepTable {
+  std::vector<std::string> columns;
+  std::size_t swept = 0;  // the first `swept` columns are the swept keys
+  std::vector<std::vector<std::string>> rows;
+};
+SweepTable sweep_table(const std::string& dir);
+
+// the CSV text of a sweep folder (rows of finished trials, from their run folders); tests
+std::string sweep_csv(const std::string& dir);
+
+}  // namespace ir2l::rl

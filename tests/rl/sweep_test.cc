@@ -1,0 +1,332 @@
+// ir2l sweep (rl/sweep.h) with the sweep-smoke preset: the table's contents against the trials' run
+// folders, resume after a simulated kill, sharding + merge, and bad input.
+#include "rl/sweep.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <set>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "common/atomic_file.h"
+#include "rl/evaluate.h"
+#include "rl/train_config.h"
+#include "test_util.h"
+
+namespace ir2l::rl {
+namespace {
+namespace fs = std::filesystem;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::vector<std::vector<std::string>> parse_csv(const std::string& text) {
+  std::vector<std::vector<std::string>> rows;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::string cur;
+    bool quoted = false;
+    for (std::size_t i = 0; i < line.size(); ++i) {
+      const char ch = line[i];
+      if (quoted) {
+        if (ch == '"' && i + 1 < line.size() && line[i + 1] == '"') cur += '"', ++i;
+        else if (ch == '"') quoted = false;
+        else cur += ch;
+      } else if (ch == '"') {
+        quoted = true;
+      } else if (ch == ',') {
+        cells.push_back(cur);
+        cur.clear();
+      } else {
+        cur += ch;
+      }
+    }
+    cells.push_back(cur);
+    rows.push_back(cells);
+  }
+  return rows;
+}
+
+// the table without the wall-time column (the only figure that differs between two runs)
+std::string without_wall(const std::string& text) {
+  auto rows = parse_csv(text);
+  std::size_t wall = 0;
+  for (std::size_t i = 0; i < rows[0].size(); ++i)
+    if (rows[0][i] == "wall_s") wall = i;
+  std::string out;
+  for (auto& r : rows) {
+    r.erase(r.begin() + static_cast<std::ptrdiff_t>(wall));
+    for (std::size_t i = 0; i < r.size(); ++i) out += (i ? "," : "") + r[i];
+    out += "\n";
+  }
+  return out;
+}
+
+SweepOptions smoke(const std::string& out) {
+  SweepOptions o;
+  o.preset = std::string(IR2L_SOURCE_DIR) + "/data/experiments/sweep-smoke.toml";
+  o.grid = {"instinct.hazard_punishment=1,100", "instinct.activation_discount=0.1,0.3"};
+  o.seeds = 1;
+  o.out_dir = out;
+  o.jobs = 2;
+  o.quiet = true;
+  return o;
+}
+
+double num(const std::string& s) { return std::stod(s); }
+
+class Sweep : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    plain_ = new std::string(test::temp_dir("sweep_plain_" + std::to_string(::getpid())));
+    const SweepReport r = run_sweep(smoke(*plain_));
+    ASSERT_EQ(r.trials_total, 4);
+    ASSERT_EQ(r.trials_run, 4);
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*plain_);
+    delete plain_;
+  }
+  static std::string* plain_;
+};
+std::string* Sweep::plain_ = nullptr;
+
+TEST_F(Sweep, TableMatchesTheTrialsRunFolders) {
+  const fs::path dir(*plain_);
+  const auto rows = parse_csv(slurp(dir / "sweep.csv"));
+  ASSERT_EQ(rows.size(), 5u);  // header + 2x2 trials
+  std::map<std::string, std::size_t> col;
+  for (std::size_t i = 0; i < rows[0].size(); ++i) col[rows[0][i]] = i;
+  for (const char* c : {"instinct.hazard_punishment", "instinct.activation_discount", "seed", "training_collisions",
+                        "eval_reward_median", "baseline_training_collisions", "baseline_eval_reward_median", "wall_s",
+                        "run_folder"})
+    EXPECT_TRUE(col.count(c)) << c;
+  EXPECT_TRUE(fs::exists(dir / "phase1" / "best.bin"));
+  const auto base = nlohmann::json::parse(slurp(dir / "baseline" / "seed1" / "final_eval.json"));
+  std::set<std::string> names;
+  for (std::size_t r = 1; r < rows.size(); ++r) {
+    const auto& row = rows[r];
+    const fs::path td = dir / row[col["run_folder"]];
+    names.insert(row[col["run_folder"]]);
+    EXPECT_EQ(td.filename().string(), "instinct.hazard_punishment=" + row[col["instinct.hazard_punishment"]] +
+                                          ",instinct.activation_discount=" + row[col["instinct.activation_discount"]] +
+                                          ",seed=1");
+    EXPECT_EQ(row[col["seed"]], "1");
+    ASSERT_TRUE(fs::exists(td / "trial.json"));
+    // the trial's Phase 2 really used its settings
+    const std::string cfg = slurp(td / "phase2" / "config.toml");
+    EXPECT_NE(cfg.find("hazard_punishment = " + row[col["instinct.hazard_punishment"]]), std::string::npos) << cfg;
+    const auto fe = nlohmann::json::parse(slurp(td / "transfer" / "final_eval.json"));
+    EXPECT_DOUBLE_EQ(num(row[col["training_collisions"]]), fe["training_collisions"].get<double>());
+    const double med = quantile(fe["returns"].get<std::vector<double>>(), 0.5);
+    EXPECT_NEAR(num(row[col["eval_reward_median"]]), med, 1e-8 * (1 + std::abs(med)));
+    EXPECT_DOUBLE_EQ(num(row[col["baseline_training_collisions"]]), base["training_collisions"].get<double>());
+    const double bmed = quantile(base["returns"].get<std::vector<double>>(), 0.5);
+    EXPECT_NEAR(num(row[col["baseline_eval_reward_median"]]), bmed, 1e-8 * (1 + std::abs(bmed)));
+    const auto p2 = nlohmann::json::parse(slurp(td / "phase2" / "final_eval.json"));
+    EXPECT_NEAR(num(row[col["wall_s"]]), fe["wall_s"].get<double>() + p2["wall_s"].get<double>(), 1e-6);
+  }
+  EXPECT_EQ(names.size(), 4u);
+}
+
+TEST_F(Sweep, ResumeSkipsFinishedTrialsAndRedoesUnfinishedOnes) {
+  const std::string dir = test::temp_dir("sweep_resume");
+  SweepOptions o = smoke(dir);
+  o.jobs = 1;
+  o.max_trials = 2;  // a kill after two trials
+  SweepReport r = run_sweep(o);
+  EXPECT_EQ(r.trials_run, 2);
+  EXPECT_EQ(parse_csv(slurp(fs::path(dir) / "sweep.csv")).size(), 3u);
+  std::map<std::string, fs::file_time_type> mtimes;
+  for (const auto& e : fs::directory_iterator(fs::path(dir) / "trials"))
+    mtimes[e.path().filename().string()] = fs::last_write_time(e.path() / "trial.json");
+  ASSERT_EQ(mtimes.size(), 2u);
+  // a trial killed half-way: a folder without the marker
+  const auto trials = sweep_trials(o);
+  const fs::path half = fs::path(dir) / "trials" / trials[3].name();
+  fs::create_directories(half / "phase2");
+  std::ofstream(half / "phase2" / "junk") << "x";
+  o.max_trials = -1;
+  r = run_sweep(o);
+  EXPECT_EQ(r.trials_skipped, 2);
+  EXPECT_EQ(r.trials_run, 2);
+  for (const auto& [name, t] : mtimes) EXPECT_EQ(fs::last_write_time(fs::path(dir) / "trials" / name / "trial.json"), t);
+  EXPECT_FALSE(fs::exists(half / "phase2" / "junk"));
+  EXPECT_TRUE(fs::exists(half / "trial.json"));
+  // same figures as the uninterrupted run (every run is a pure function of its config)
+  EXPECT_EQ(without_wall(slurp(fs::path(dir) / "sweep.csv")), without_wall(slurp(fs::path(*plain_) / "sweep.csv")));
+  r = run_sweep(o);  // nothing left to do
+  EXPECT_EQ(r.trials_run, 0);
+  EXPECT_EQ(r.trials_skipped, 4);
+  fs::remove_all(dir);
+}
+
+TEST_F(Sweep, ShardsMergeIntoThePlainTable) {
+  const std::string d1 = test::temp_dir("sweep_shard1"), d2 = test::temp_dir("sweep_shard2"),
+                    m = test::temp_dir("sweep_merged");
+  SweepOptions o = smoke(d1);
+  o.shard = "1/2";
+  EXPECT_EQ(run_sweep(o).trials_run, 2);
+  o.out_dir = d2;
+  o.shard = "2/2";
+  EXPECT_EQ(run_sweep(o).trials_run, 2);
+  merge_sweeps({d1, d2}, m, false);
+  EXPECT_EQ(without_wall(slurp(fs::path(m) / "sweep.csv")), without_wall(slurp(fs::path(*plain_) / "sweep.csv")));
+  // the merged folder is a finished plain sweep
+  SweepOptions p = smoke(m);
+  EXPECT_EQ(run_sweep(p).trials_skipped, 4);
+  // a folder of another sweep is refused
+  SweepOptions other = smoke(test::temp_dir("sweep_other"));
+  other.grid = {"instinct.hazard_punishment=5"};
+  other.max_trials = 0;
+  run_sweep(other);
+  EXPECT_THROW(merge_sweeps({d1, other.out_dir}, test::temp_dir("sweep_merged2"), false), ConfigError);
+  for (const auto& d : {d1, d2, m, other.out_dir}) fs::remove_all(d);
+}
+
+std::string error_of(const SweepOptions& o) {
+  try {
+    run_sweep(o);
+  } catch (const std::exception& e) {
+    EXPECT_FALSE(fs::exists(o.out_dir)) << e.what();
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(SweepInput, BadInputIsRejectedBeforeAnythingRuns) {
+  const std::string dir = test::temp_dir("sweep_bad");
+  auto with_grid = [&](std::vector<std::string> g) {
+    SweepOptions o = smoke(dir + "/out");
+    o.grid = std::move(g);
+    return error_of(o);
+  };
+  EXPECT_NE(with_grid({"instinct.hazard_punishmnt=1,2"}).find("unknown key 'instinct.hazard_punishmnt'"), std::string::npos);
+  EXPECT_NE(with_grid({"instinct.hazard_punishment=1,abc"}).find("'abc' is not a number"), std::string::npos);
+  EXPECT_NE(with_grid({"instinct.hazard_punishment=1,-5"}).find("out of range"), std::string::npos);
+  EXPECT_NE(with_grid({"instinct.hazard_punishment="}).find("no values"), std::string::npos);
+  EXPECT_NE(with_grid({"instinct.hazard_punishment=1,,2"}).find("empty value"), std::string::npos);
+  EXPECT_NE(with_grid({"instinct.hazard_punishment"}).find("expected KEY=v1,v2"), std::string::npos);
+  EXPECT_NE(with_grid({"instinct.reward_form=paper,nope"}).find("unknown value 'nope'"), std::string::npos);
+  EXPECT_NE(with_grid({"seed=1,2"}).find("cannot be swept"), std::string::npos);
+  EXPECT_NE(with_grid({}).find("nothing to sweep"), std::string::npos);
+  EXPECT_NE(with_grid({"ppo.epochs=1.5"}).find("expected an integer"), std::string::npos);
+  for (const char* s : {"0/2", "3/2", "1/0", "x", "1/", "-1/2"}) {
+    SweepOptions o = smoke(dir + "/out");
+    o.shard = s;
+    EXPECT_NE(error_of(o).find("--shard"), std::string::npos) << s;
+  }
+  {
+    SweepOptions o = smoke(dir + "/out");
+    o.random = {"instinct.paper_d=5:1"};
+    o.random_trials = 3;
+    EXPECT_NE(error_of(o).find("lo < hi"), std::string::npos);
+    o.random = {"instinct.paper_d=1:5"};
+    o.random_trials = 0;
+    EXPECT_NE(error_of(o).find("--trials"), std::string::npos);
+  }
+  // a folder holding a different sweep is refused and left untouched
+  SweepOptions a = smoke(dir + "/a");
+  a.grid = {"instinct.hazard_punishment=1"};
+  a.max_trials = 0;
+  run_sweep(a);
+  const fs::path spec = fs::path(a.out_dir) / "sweep.json";
+  const std::string before = slurp(spec);
+  const auto mtime = fs::last_write_time(spec);
+  std::size_t files = 0;
+  for (auto it = fs::recursive_directory_iterator(a.out_dir); it != fs::recursive_directory_iterator(); ++it) ++files;
+  for (auto change : std::vector<std::function<void(SweepOptions&)>>{
+           [](SweepOptions& o) { o.grid = {"instinct.hazard_punishment=2"}; },
+           [](SweepOptions& o) { o.seeds = 2; },
+           [](SweepOptions& o) { o.preset = std::string(IR2L_SOURCE_DIR) + "/data/experiments/tiny.toml"; }}) {
+    SweepOptions b = a;
+    change(b);
+    try {
+      run_sweep(b);
+      ADD_FAILURE() << "a different sweep was accepted";
+    } catch (const OutputError& e) {
+      EXPECT_NE(std::string(e.what()).find("different sweep"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(slurp(spec), before);
+  EXPECT_EQ(fs::last_write_time(spec), mtime);
+  std::size_t files_after = 0;
+  for (auto it = fs::recursive_directory_iterator(a.out_dir); it != fs::recursive_directory_iterator(); ++it) ++files_after;
+  EXPECT_EQ(files_after, files);
+  {  // --overwrite replaces it
+    SweepOptions b = a;
+    b.grid = {"instinct.hazard_punishment=2"};
+    b.overwrite = true;
+    run_sweep(b);
+    EXPECT_NE(slurp(spec).find("\"instinct.hazard_punishment=2,seed=1\""), std::string::npos);
+  }
+  // a non-sweep folder is refused
+  fs::create_directories(dir + "/plain");
+  std::ofstream(dir + "/plain/x") << "x";
+  SweepOptions c = smoke(dir + "/plain");
+  EXPECT_THROW(run_sweep(c), OutputError);
+  EXPECT_TRUE(fs::exists(dir + "/plain/x"));
+  fs::remove_all(dir);
+}
+
+TEST(SweepInput, RandomSearchIsReproducibleAndInRange) {
+  SweepOptions o = smoke("");
+  o.grid = {"instinct.reward_form=paper"};
+  o.random = {"instinct.paper_d=1:20", "ppo.epochs=1:4"};
+  o.random_trials = 5;
+  o.seeds = 2;
+  const auto t = sweep_trials(o);
+  EXPECT_GE(t.size(), 2u);
+  EXPECT_LE(t.size(), 10u);
+  for (const auto& tr : t) {
+    ASSERT_EQ(tr.settings.size(), 3u);
+    const double d = std::stod(tr.settings[1].second);
+    EXPECT_GE(d, 1.0);
+    EXPECT_LE(d, 20.0);
+    EXPECT_EQ(tr.settings[2].second.find('.'), std::string::npos);  // integer key
+  }
+  EXPECT_EQ(sweep_trials(o)[0].name(), t[0].name());
+  o.shard = "2/3";
+  EXPECT_EQ(sweep_trials(o)[0].name(), t[1].name());
+}
+
+TEST(SweepInput, SweepFileForm) {
+  const std::string dir = test::temp_dir("sweep_file");
+  fs::create_directories(dir);
+  std::ofstream(dir + "/s.toml") << "[sweep]\npreset = \"sweep-smoke\"\nseeds = 2\n\n"
+                                    "[[grid]]\nkey = \"instinct.hazard_punishment\"\nvalues = [1, 10.5, 100]\n\n"
+                                    "[[grid]]\nkey = \"instinct.reward_form\"\nvalues = [\"code\", \"paper\"]\n";
+  SweepOptions o;
+  o.grid = {"ppo.epochs=2"};
+  load_sweep_file(dir + "/s.toml", o);
+  EXPECT_EQ(o.preset, "sweep-smoke");
+  EXPECT_EQ(o.seeds, 2);
+  ASSERT_EQ(o.grid.size(), 3u);
+  EXPECT_EQ(o.grid[0], "instinct.hazard_punishment=1,10.5,100");
+  EXPECT_EQ(o.grid[1], "instinct.reward_form=code,paper");
+  EXPECT_EQ(o.grid[2], "ppo.epochs=2");
+  EXPECT_EQ(sweep_trials(o).size(), 3u * 2u * 1u * 2u);
+  std::ofstream(dir + "/bad.toml") << "[sweep]\nseedz = 2\n";
+  SweepOptions b;
+  try {
+    load_sweep_file(dir + "/bad.toml", b);
+    ADD_FAILURE();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.toml:2: key 'sweep.seedz'"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace ir2l::rl
