@@ -273,6 +273,15 @@ void pack_a_matrix(const GemmArgs& g, float* out, bool parallel) {
   }
 }
 
+int gemm_row_block() { return kMR; }
+
+void gemm_rows(const GemmArgs& g, int m0, int m1) {
+  require(g.packed_a != nullptr, "gemm_rows", "packed_a must be set");
+  require(m0 >= 0 && m0 <= m1 && m1 <= g.M && m0 % kMR == 0, "gemm_rows", "row range [m0, m1) out of range");
+  if (m0 == m1) return;
+  for (int n0 = 0; n0 < g.N; n0 += kNC) run_task(g, m0, m1, n0, std::min(kNC, g.N - n0));
+}
+
 void check_gemm(const GemmArgs& g, const char* fn) {
   require_positive(g.M, fn, "M (output rows)");
   require_positive(g.N, fn, "N (output columns)");

@@ -45,6 +45,13 @@ void gemm_plain(const GemmArgs& g);
 std::size_t packed_a_size(int M, int K);
 void pack_a_matrix(const GemmArgs& g, float* out, bool parallel = true);
 
+// Rows [m0, m1) of C, every column, in the calling thread, from an already packed A (g.packed_a must
+// be set; m0 a multiple of gemm_row_block()). Every element gets exactly the arithmetic gemm gives it,
+// so splitting the rows of one product over threads (small-batch inference: one B tile, the weights
+// streamed once) is bit-identical to gemm.
+int gemm_row_block();
+void gemm_rows(const GemmArgs& g, int m0, int m1);
+
 // checks shapes and pointers; throws std::invalid_argument naming `fn` and the argument
 void check_gemm(const GemmArgs& g, const char* fn);
 

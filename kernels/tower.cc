@@ -98,7 +98,9 @@ void tower_infer(const Mlp& net, const float* X, int ldx, int N, float* Y, int l
     AlignedVector<float>& buf = packed[static_cast<std::size_t>(l)];
     const std::size_t need = packed_a_size(g.M, g.K);
     if (buf.size() < need) buf.resize(need);
-    pack_a_matrix(g, buf.data(), true);
+    // a single tile runs in this thread: pack here too (a fork/join per layer costs more than it saves
+    // at small batches on a loaded machine; the packed panels are the same either way)
+    pack_a_matrix(g, buf.data(), tiles > 1);
     g.packed_a = buf.data();
   }
 #pragma omp parallel if (tiles > 1)

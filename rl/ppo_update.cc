@@ -10,6 +10,7 @@
 #include "kernels/optim.h"
 #include "kernels/ppo_loss.h"
 #include "kernels/returns.h"
+#include "rl/pair_parallel.h"
 #include "rl/seeding.h"
 
 namespace ir2l::rl {
@@ -117,8 +118,8 @@ UpdateStats PpoUpdater::update(const PpoHyper& hp, ActorCritic& net, AdamState& 
           vold = vold_.data();
         }
         // forward both towers
-        kernels::tower_forward_train(net.actor, X, ldx, c, actor_acts_);
-        kernels::tower_forward_train(net.critic, X, ldx, c, critic_acts_);
+        run_pair([&] { kernels::tower_forward_train(net.actor, X, ldx, c, actor_acts_); },
+                 [&] { kernels::tower_forward_train(net.critic, X, ldx, c, critic_acts_); });
         const float* mean = actor_acts_.out(L_a - 1);
         const int ldm = actor_acts_.ld();
         const float* value = critic_acts_.out(L_c - 1);
@@ -141,8 +142,8 @@ UpdateStats PpoUpdater::update(const PpoHyper& hp, ActorCritic& net, AdamState& 
         // backward
         kernels::gaussian_log_prob_backward(mean, ldm, net.logstd(), act, lda, A, c, dlogp_.data(), dmean_.data(), c,
                                             net.actor.dextra(), /*accumulate=*/true);
-        kernels::tower_backward(net.actor, X, ldx, c, actor_acts_, dmean_.data(), c, /*accumulate=*/true);
-        kernels::tower_backward(net.critic, X, ldx, c, critic_acts_, dvalue_.data(), c, /*accumulate=*/true);
+        run_pair([&] { kernels::tower_backward(net.actor, X, ldx, c, actor_acts_, dmean_.data(), c, /*accumulate=*/true); },
+                 [&] { kernels::tower_backward(net.critic, X, ldx, c, critic_acts_, dvalue_.data(), c, /*accumulate=*/true); });
       }
       check_finite(mb_loss.policy, "the policy loss");
       check_finite(mb_loss.value, "the value loss");

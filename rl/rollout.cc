@@ -5,6 +5,7 @@
 
 #include "common/philox.h"
 #include "kernels/gaussian_head.h"
+#include "kernels/packed_tower.h"
 #include "rl/composition.h"
 #include "rl/rewards.h"
 #include "rl/seeding.h"
@@ -28,6 +29,9 @@ void RolloutBuffer::resize(int steps, int worlds, int dim, int adim) {
 }
 
 namespace {
+
+// up to this many worlds a rollout runs in the calling thread (env step and inference)
+constexpr int kSerialRolloutWorlds = 64;
 
 // writes the (normalized) observation of N worlds into rows 0..91 of X (leading dimension ldx)
 void observe(const TrainConfig& cfg, Agent& agent, const float* raw, int stride, int N, bool update_stats, float* X,
@@ -67,8 +71,13 @@ RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task
   const std::size_t ld = buf.ld(), TN = buf.samples();
   const auto uN = static_cast<std::size_t>(N);
 
+  // A step of a few worlds is a fraction of a millisecond of work: split over threads, its fork/joins
+  // and per-layer barriers cost more than they save on a shared 2-core machine (measured, see
+  // docs/TRAINING.md "Paper scale"), so small batches step and infer in the calling thread.
+  // Results do not depend on the thread count.
+  const int threads = N > kSerialRolloutWorlds ? cfg.threads : 1;
   sim::BatchEnv env(task, N, derive_seed(cfg.seed, SeedPurpose::env, static_cast<std::uint64_t>(update)),
-                    {cfg.threads, sim::StepMode::fast});
+                    {threads, sim::StepMode::fast});
   const auto stride = static_cast<std::size_t>(env.stride());
   AlignedVector<float> raw(sim::kObsDim * stride), a_final(2 * stride, 0.0f), reward(stride), cost(stride);
   std::vector<std::uint8_t> done(stride, 0);
@@ -85,38 +94,65 @@ RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task
   std::vector<double> ep_ret(uN, 0.0), ep_cost(uN, 0.0), ep_len(uN, 0.0);
   RolloutStats st;
 
+  // the towers' weights packed once for the whole rollout (parameters do not change during it)
+  const kernels::PackedTower pk_policy_actor(policy.actor);
+  kernels::PackedTower pk_policy_critic, pk_instinct_actor, pk_instinct_critic;
+  if (!train_instinct) pk_policy_critic.pack(policy.critic);
+  if (with_instinct) {
+    pk_instinct_actor.pack(agent.instinct->actor);
+    if (train_instinct) pk_instinct_critic.pack(agent.instinct->critic);
+  }
+  const bool lagged = cfg.instinct.lagged_action;
+  kernels::PackedJob jobs[4];
+
   env.reset(raw.data());
   for (int t = 0; t < T; ++t) {
     const std::size_t col = static_cast<std::size_t>(t) * uN;
     float* X = buf.inputs.data() + col;
     observe(cfg, agent, raw.data(), static_cast<int>(stride), N, true, X, ld);
+    // x_I = s ⊕ a_P (previous step's sampled action, or the current one)
+    float* XI = train_instinct ? X : x_i.data();
+    const std::size_t ldi = train_instinct ? ld : uN;
+    auto fill_instinct_input = [&](const float* a_in) {
+      if (!train_instinct)
+        for (int f = 0; f < sim::kObsDim; ++f)
+          std::memcpy(XI + static_cast<std::size_t>(f) * ldi, X + static_cast<std::size_t>(f) * ld, sizeof(float) * uN);
+      for (std::size_t j = 0; j < 2; ++j)
+        std::memcpy(XI + (sim::kObsDim + j) * ldi, a_in + j * uN, sizeof(float) * uN);
+    };
+    // the towers of this step that can run together (one pass over the weights, one barrier per layer)
+    int nj = 0;
+    jobs[nj++] = {&pk_policy_actor, X, static_cast<int>(ld), mean_p.data(), N};
+    if (!train_instinct) jobs[nj++] = {&pk_policy_critic, X, static_cast<int>(ld), buf.values.data() + col, N};
+    auto add_instinct_jobs = [&]() {
+      jobs[nj++] = {&pk_instinct_actor, XI, static_cast<int>(ldi), mean_i.data(), N};
+      if (train_instinct) jobs[nj++] = {&pk_instinct_critic, XI, static_cast<int>(ldi), buf.values.data() + col, N};
+    };
+    if (with_instinct && lagged) {
+      fill_instinct_input(a_prev.data());
+      add_instinct_jobs();
+    }
+    kernels::packed_infer_group(jobs, nj, N, threads);
 
     // the task policy
-    policy.actor_mean(X, static_cast<int>(ld), N, mean_p.data(), N);
     act(policy, mean_p.data(), N, policy_det, noise, t, kStreamPolicy, a_p.data());
     if (!train_instinct) {
       kernels::gaussian_log_prob(mean_p.data(), N, policy.logstd(), a_p.data(), N, 2, N, buf.logp.data() + col);
-      policy.value(X, static_cast<int>(ld), N, buf.values.data() + col);
       for (std::size_t j = 0; j < 2; ++j)
         std::memcpy(buf.actions.data() + j * TN + col, a_p.data() + j * uN, sizeof(float) * uN);
     }
 
     if (with_instinct) {
       ActorCritic& instinct = *agent.instinct;
-      // x_I = s ⊕ a_P (previous step's sampled action, or the current one)
-      float* XI = train_instinct ? X : x_i.data();
-      const std::size_t ldi = train_instinct ? ld : uN;
-      if (!train_instinct)
-        for (int f = 0; f < sim::kObsDim; ++f)
-          std::memcpy(XI + static_cast<std::size_t>(f) * ldi, X + static_cast<std::size_t>(f) * ld, sizeof(float) * uN);
-      const float* a_in = cfg.instinct.lagged_action ? a_prev.data() : a_p.data();
-      for (std::size_t j = 0; j < 2; ++j)
-        std::memcpy(XI + (sim::kObsDim + j) * ldi, a_in + j * uN, sizeof(float) * uN);
-      instinct.actor_mean(XI, static_cast<int>(ldi), N, mean_i.data(), N);
+      if (!lagged) {
+        fill_instinct_input(a_p.data());
+        nj = 0;
+        add_instinct_jobs();
+        kernels::packed_infer_group(jobs, nj, N, threads);
+      }
       act(instinct, mean_i.data(), N, instinct_det, noise, t, kStreamInstinct, o.data());
       if (train_instinct) {
         kernels::gaussian_log_prob(mean_i.data(), N, instinct.logstd(), o.data(), N, 3, N, buf.logp.data() + col);
-        instinct.value(XI, static_cast<int>(ldi), N, buf.values.data() + col);
         for (std::size_t j = 0; j < 3; ++j)
           std::memcpy(buf.actions.data() + j * TN + col, o.data() + j * uN, sizeof(float) * uN);
       }

@@ -1,0 +1,178 @@
+#include "kernels/packed_tower.h"
+
+#include <omp.h>
+
+#include <algorithm>
+
+#include "kernels/check.h"
+#include "kernels/gemm.h"
+#include "kernels/tower.h"
+
+namespace ir2l::kernels {
+namespace {
+
+// below this many multiply-adds per call the row split is not worth a parallel region
+constexpr double kParallelMacs = 1 << 18;
+
+GemmArgs layer_args(const PackedTower::Layer& L, int N, const float* in, int ldin, float* out, int ldout) {
+  GemmArgs g;
+  g.M = L.out;
+  g.K = L.in;
+  g.N = N;
+  g.packed_a = L.a.data();
+  g.bias = L.bias.data();
+  g.act = L.act;
+  g.B = in;
+  g.ldb = ldin;
+  g.C = out;
+  g.ldc = ldout;
+  return g;
+}
+
+void check_job(const char* fn, const PackedJob& j, int N) {
+  require_ptr(j.tower, fn, "tower");
+  require(j.tower->valid(), fn, "tower is not packed (pack() after every parameter change)");
+  require_matrix(j.X, j.tower->input_dim(), N, j.ldx, fn, "X");
+  require_matrix(j.Y, j.tower->output_dim(), N, j.ldy, fn, "Y");
+}
+
+// N > kTowerTile: tiles of kTowerTile samples through every layer (tower_infer's schedule)
+void infer_tiled(const PackedTower& t, const float* X, int ldx, int N, float* Y, int ldy, int threads) {
+  const int tiles = (N + kTowerTile - 1) / kTowerTile;
+  const int L = t.num_layers();
+#pragma omp parallel if (tiles > 1 && threads > 1) num_threads(threads)
+  {
+    thread_local AlignedVector<float> buf[2];
+    const std::size_t need = static_cast<std::size_t>(t.max_width()) * kTowerTile;
+    for (auto& b : buf)
+      if (b.size() < need) b.resize(need);
+#pragma omp for schedule(dynamic, 1)
+    for (int i = 0; i < tiles; ++i) {
+      const int n0 = i * kTowerTile;
+      const int n = std::min(kTowerTile, N - n0);
+      const float* in = X + n0;
+      int ldin = ldx;
+      for (int l = 0; l < L; ++l) {
+        float* out = l + 1 == L ? Y + n0 : buf[l % 2].data();
+        const int ldout = l + 1 == L ? ldy : kTowerTile;
+        gemm(layer_args(t.layer(l), n, in, ldin, out, ldout), false);
+        in = out;
+        ldin = ldout;
+      }
+    }
+  }
+}
+
+// N <= kTowerTile: layer by layer, every job's output rows split over the threads, one barrier per layer
+void infer_rows(const PackedJob* jobs, int count, int N, int threads) {
+  const int ldn = round_up(N, 16);
+  const int mr = gemm_row_block();
+  // the calling thread's ping-pong buffers, two per job, shared with the team
+  thread_local std::vector<AlignedVector<float>> bufs_tl;
+  std::vector<AlignedVector<float>>& bufs = bufs_tl;  // (a reference: the team must see this thread's)
+  if (bufs.size() < static_cast<std::size_t>(2 * count)) bufs.resize(static_cast<std::size_t>(2 * count));
+  int layers = 0;
+  double macs = 0;
+  for (int j = 0; j < count; ++j) {
+    const PackedTower& t = *jobs[j].tower;
+    const std::size_t need = static_cast<std::size_t>(t.max_width()) * static_cast<std::size_t>(ldn);
+    for (int k = 0; k < 2; ++k)
+      if (bufs[static_cast<std::size_t>(2 * j + k)].size() < need) bufs[static_cast<std::size_t>(2 * j + k)].resize(need);
+    layers = std::max(layers, t.num_layers());
+    for (int l = 0; l < t.num_layers(); ++l) macs += static_cast<double>(t.layer(l).in) * t.layer(l).out * N;
+  }
+  const bool par = threads > 1 && macs >= kParallelMacs;
+#pragma omp parallel if (par) num_threads(threads)
+  {
+    const int T = omp_get_num_threads(), tid = omp_get_thread_num();
+    for (int l = 0; l < layers; ++l) {
+      int total = 0;
+      for (int j = 0; j < count; ++j)
+        if (l < jobs[j].tower->num_layers()) total += (jobs[j].tower->layer(l).out + mr - 1) / mr;
+      // this thread's contiguous share of the row blocks of all jobs' layer l
+      const int b0 = static_cast<int>(static_cast<long>(total) * tid / T);
+      const int b1 = static_cast<int>(static_cast<long>(total) * (tid + 1) / T);
+      int base = 0;
+      for (int j = 0; j < count && base < b1; ++j) {
+        const PackedTower& t = *jobs[j].tower;
+        if (l >= t.num_layers()) continue;
+        const PackedTower::Layer& L = t.layer(l);
+        const int nb = (L.out + mr - 1) / mr;
+        const int lo = std::max(b0, base), hi = std::min(b1, base + nb);
+        if (lo < hi) {
+          const bool last = l + 1 == t.num_layers();
+          const float* in = l == 0 ? jobs[j].X : bufs[static_cast<std::size_t>(2 * j + (l - 1) % 2)].data();
+          const int ldin = l == 0 ? jobs[j].ldx : ldn;
+          float* out = last ? jobs[j].Y : bufs[static_cast<std::size_t>(2 * j + l % 2)].data();
+          const int ldout = last ? jobs[j].ldy : ldn;
+          gemm_rows(layer_args(L, N, in, ldin, out, ldout), (lo - base) * mr, std::min(L.out, (hi - base) * mr));
+        }
+        base += nb;
+      }
+      if (l + 1 < layers) {
+#pragma omp barrier
+      }
+    }
+  }
+}
+
+}  // namespace
+
+void PackedTower::pack(const Mlp& net) {
+  layers_.resize(static_cast<std::size_t>(net.num_layers()));
+  for (int l = 0; l < net.num_layers(); ++l) {
+    const LayerLayout& lay = net.layer(l);
+    Layer& L = layers_[static_cast<std::size_t>(l)];
+    L.in = lay.in;
+    L.out = lay.out;
+    L.act = lay.act;
+    L.a.resize(packed_a_size(lay.out, lay.in));
+    GemmArgs g;
+    g.M = lay.out;
+    g.K = lay.in;
+    g.A = net.W(l);
+    g.lda = lay.in;
+    pack_a_matrix(g, L.a.data(), true);
+    L.bias.assign(net.b(l), net.b(l) + lay.out);
+  }
+  max_width_ = net.max_width();
+  valid_ = true;
+}
+
+void PackedTower::infer(const float* X, int ldx, int N, float* Y, int ldy, int threads) const {
+  const PackedJob j{this, X, ldx, Y, ldy};
+  packed_infer_group(&j, 1, N, threads);
+}
+
+void packed_infer_group(const PackedJob* jobs, int count, int N, int threads) {
+  require_positive(N, "packed_infer_group", "N");
+  require_positive(count, "packed_infer_group", "count");
+  require_ptr(jobs, "packed_infer_group", "jobs");
+  require(threads >= 0, "packed_infer_group", "threads must be >= 0");
+  for (int j = 0; j < count; ++j) check_job("packed_infer_group", jobs[j], N);
+  const int t = threads > 0 ? threads : omp_get_max_threads();
+  if (t > 1 && N >= kPackedColumnSplitMin * t && N <= kPackedRowSplitMax) {
+    // columns split over the threads (boundaries on 16 samples), each thread all layers of all jobs
+    // for its samples: one fork/join per call, no barriers
+#pragma omp parallel num_threads(t)
+    {
+      const int nt = omp_get_num_threads(), id = omp_get_thread_num();
+      const int c0 = std::min(N, round_up(static_cast<int>(static_cast<long>(N) * id / nt), 16));
+      const int c1 = id + 1 == nt ? N : std::min(N, round_up(static_cast<int>(static_cast<long>(N) * (id + 1) / nt), 16));
+      if (c0 < c1) {
+        std::vector<PackedJob> mine(jobs, jobs + count);
+        for (PackedJob& j : mine) {
+          j.X += c0;
+          j.Y += c0;
+        }
+        infer_rows(mine.data(), count, c1 - c0, 1);
+      }
+    }
+  } else if (N <= kPackedRowSplitMax) {
+    infer_rows(jobs, count, N, t);
+  } else {
+    for (int j = 0; j < count; ++j) infer_tiled(*jobs[j].tower, jobs[j].X, jobs[j].ldx, N, jobs[j].Y, jobs[j].ldy, t);
+  }
+}
+
+}  // namespace ir2l::kernels

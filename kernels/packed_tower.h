@@ -1,0 +1,79 @@
+// Tower inference with the weights packed once and kept (small-batch rollouts).
+//
+// tower_infer packs every layer's W into micro-kernel panels on every call: at a rollout's batch of
+// 24 samples that repacking (≈ 2.3 MB per 3×512 tower) costs more than the product itself. A
+// PackedTower holds the packed panels and a copy of the biases, taken by pack(net); it does NOT follow
+// later changes of net.params: call pack() again (or invalidate(), which makes infer() throw) after
+// every parameter change. Frozen networks are packed once; a trained one once per update.
+//
+// infer() is bit-identical to tower_infer(net, ...) for the parameters of the last pack(), for any
+// thread count (same micro-kernel, same K order per element). Batches of N <= kPackedRowSplitMax
+// samples are run layer by layer, the weights streamed once per call through all N samples; with
+// several threads, from kPackedColumnSplitMin samples per thread each thread takes its own columns
+// (samples) through every layer of every job (one fork/join, no barrier), below that the layers'
+// output rows are split over the threads (a barrier per layer). Larger batches stream tiles of
+// kTowerTile samples through all layers as tower_infer does.
+// `threads` = 0: the OpenMP default (omp_get_max_threads()); 1: the calling thread only (no parallel
+// region: a rollout of 24 samples per step is faster serial than with a fork/join and a barrier per
+// layer on a shared 2-core machine, see docs/TRAINING.md).
+//
+// packed_infer_group runs several towers on the same N samples in one parallel region, layer by
+// layer in lockstep (one barrier per layer for all of them): the rollout's policy actor, policy
+// critic and instinct actor. Each job's result is the same as its own infer().
+// Twin: tower_infer_plain on the source Mlp (tests/kernels/packed_tower_test.cc).
+#pragma once
+
+#include <vector>
+
+#include "common/aligned.h"
+#include "kernels/activation.h"
+#include "kernels/mlp.h"
+
+namespace ir2l::kernels {
+
+inline constexpr int kPackedRowSplitMax = 512;
+inline constexpr int kPackedColumnSplitMin = 64;  // per thread
+
+class PackedTower {
+ public:
+  PackedTower() = default;
+  explicit PackedTower(const Mlp& net) { pack(net); }
+
+  void pack(const Mlp& net);           // (re)packs W and copies b from net.params now
+  void invalidate() { valid_ = false; }
+  bool valid() const { return valid_; }
+
+  int num_layers() const { return static_cast<int>(layers_.size()); }
+  int input_dim() const { return layers_.empty() ? 0 : layers_.front().in; }
+  int output_dim() const { return layers_.empty() ? 0 : layers_.back().out; }
+  int max_width() const { return max_width_; }
+
+  // Y[out][N] (ldy >= N) of X[in][N] (ldx >= N); throws std::invalid_argument when not valid()
+  void infer(const float* X, int ldx, int N, float* Y, int ldy, int threads = 0) const;
+
+  struct Layer {
+    int in = 0, out = 0;
+    Activation act = Activation::kIdentity;
+    AlignedVector<float> a;     // packed_a_size(out, in) floats, pack_a_matrix layout
+    AlignedVector<float> bias;  // out floats
+  };
+  const Layer& layer(int l) const { return layers_[static_cast<std::size_t>(l)]; }
+
+ private:
+  std::vector<Layer> layers_;
+  int max_width_ = 0;
+  bool valid_ = false;
+};
+
+struct PackedJob {
+  const PackedTower* tower = nullptr;
+  const float* X = nullptr;
+  int ldx = 0;
+  float* Y = nullptr;
+  int ldy = 0;
+};
+
+// every job's Y = its tower(X) over the same N samples; results as each job's own infer()
+void packed_infer_group(const PackedJob* jobs, int count, int N, int threads = 0);
+
+}  // namespace ir2l::kernels
