@@ -153,8 +153,10 @@ std::vector<ConfigKey> config_keys(TrainConfig& c) {
       key("normalize.reward", &z.reward, 0, 0, "return-based reward normalization (SPEC §6)"),
       key("normalize.obs_clip", &z.obs_clip, 0, kBig, "clip of normalized observations (SPEC §2: 10)"),
       key("normalize.reward_clip", &z.reward_clip, 0, kBig, "clip of normalized rewards (SPEC §6: 10)"),
-      choice("instinct.reward_form", &i.reward_form, {"code", "paper"},
-             "r_I: code (1-Hh)(1-D_act(1-m))r~ scale/len, or paper (1-Hh) m r~ D (SPEC §6)"),
+      choice("instinct.reward_form", &i.reward_form, {"code", "paper", "code_abs", "code_additive"},
+             "r_I: code (1-Hh)(1-D_act(1-m))r~ scale/len, or paper (1-Hh) m r~ D (SPEC §6); DEVIATIONS "
+             "(sign-corrected): code_abs (1-D_act(1-m))(r~ - Hh|r~|) scale/len, code_additive "
+             "((1-D_act(1-m))r~ - Hh) scale/len"),
       key("instinct.hazard_punishment", &i.reward.hazard_punishment, 0, kBig, "H of r_I (SPEC §6: 100)"),
       key("instinct.activation_discount", &i.reward.activation_discount, 0, 1, "ACTIVATION_DISCOUNT (SPEC §6: 0.3)"),
       key("instinct.reward_scale", &i.reward.reward_scale, 0, kBig, "REWARD_SCALE (SPEC §6: 50)"),
@@ -221,6 +223,12 @@ void validate(TrainConfig& c) {
       if (!std::isfinite(v) || v < k.min || v > k.max) set_number(k, v, false, "");
     }
   }
+  // the reward form's name -> the enum the reward function reads
+  if (c.instinct.reward_form == "paper") c.instinct.reward.form = InstinctRewardForm::paper;
+  else if (c.instinct.reward_form == "code_abs") c.instinct.reward.form = InstinctRewardForm::code_abs;
+  else if (c.instinct.reward_form == "code_additive") c.instinct.reward.form = InstinctRewardForm::code_additive;
+  else if (c.instinct.reward_form == "code") c.instinct.reward.form = InstinctRewardForm::code;
+  else throw ConfigError("key 'instinct.reward_form': unknown form '" + c.instinct.reward_form + "'");
   if (c.trains_instinct() && c.policy_checkpoint.empty())
     throw ConfigError("key 'policy_checkpoint': the instinct phase needs the frozen policy's checkpoint");
   if (c.trains_instinct() && !c.instinct_checkpoint.empty())

@@ -1,6 +1,8 @@
 // The instinct reward r_I and the transfer reward r* (SPEC §6) against hand-computed values.
 #include "rl/rewards.h"
 
+#include "rl/train_config.h"
+
 #include <gtest/gtest.h>
 
 namespace ir2l::rl {
@@ -41,6 +43,48 @@ TEST(Rewards, InstinctRewardPaperForm) {
   EXPECT_FLOAT_EQ(instinct_reward(p, 0.2f, 0.0f, 2.0f), 3.0f);  // m clamped to 1
   p.paper_d = 4;
   EXPECT_FLOAT_EQ(instinct_reward(p, 1.0f, 0.0f, 0.25f), 1.0f);
+}
+
+// DEVIATION forms (sign-corrected CODE form), H 100, D_act 0.3, scale 50/1000 = 0.05
+TEST(Rewards, InstinctRewardCodeAbsForm) {
+  InstinctRewardParams p;
+  p.form = InstinctRewardForm::code_abs;  // (1 - 0.3(1 - m)) (r - H h |r|) 0.05
+  // r >= 0: identical to CODE: (0.5 - 50)(0.05) = -2.475
+  EXPECT_FLOAT_EQ(instinct_reward(p, 0.5f, 1.0f, 1.0f), -2.475f);
+  // hazard, r < 0: (-0.5 - 100*0.5)(0.05) = -2.525 (CODE: +2.475)
+  EXPECT_FLOAT_EQ(instinct_reward(p, -0.5f, 1.0f, 1.0f), -2.525f);
+  // safe, r < 0, m = 0: 0.7 * (-0.5) * 0.05 = -0.0175 (as CODE)
+  EXPECT_FLOAT_EQ(instinct_reward(p, -0.5f, 0.0f, 0.0f), -0.0175f);
+  // hazard, m = 0.5: 0.85 * (0.4 - 40) * 0.05 = -1.683
+  EXPECT_NEAR(instinct_reward(p, 0.4f, 1.0f, 0.5f), -1.683f, 1e-5);
+  // m clamped: m = -1 -> 0: 0.7 * (-0.2 - 20) * 0.05 = -0.707
+  EXPECT_NEAR(instinct_reward(p, -0.2f, 1.0f, -1.0f), -0.707f, 1e-5);
+}
+
+TEST(Rewards, InstinctRewardCodeAdditiveForm) {
+  InstinctRewardParams p;
+  p.form = InstinctRewardForm::code_additive;  // ((1 - 0.3(1 - m)) r - H h) 0.05
+  EXPECT_FLOAT_EQ(instinct_reward(p, 0.5f, 0.0f, 1.0f), 0.025f);     // safe: as CODE
+  EXPECT_FLOAT_EQ(instinct_reward(p, 0.5f, 0.0f, 0.0f), 0.0175f);
+  EXPECT_FLOAT_EQ(instinct_reward(p, 0.5f, 1.0f, 1.0f), -4.975f);    // (0.5 - 100) 0.05
+  EXPECT_NEAR(instinct_reward(p, -0.5f, 1.0f, 0.0f), -5.0175f, 1e-5);  // (-0.35 - 100) 0.05
+  p.hazard_punishment = 2;
+  EXPECT_NEAR(instinct_reward(p, 1.0f, 1.0f, 0.5f), -0.0575f, 1e-6);  // (0.85 - 2) 0.05
+}
+
+TEST(Rewards, RewardFormKeySelectsTheForm) {
+  for (const auto& [name, form] : {std::pair{"code", InstinctRewardForm::code},
+                                   std::pair{"paper", InstinctRewardForm::paper},
+                                   std::pair{"code_abs", InstinctRewardForm::code_abs},
+                                   std::pair{"code_additive", InstinctRewardForm::code_additive}}) {
+    TrainConfig c;
+    apply_setting(c, std::string("instinct.reward_form=") + name);
+    validate(c);
+    EXPECT_EQ(c.instinct.reward.form, form) << name;
+  }
+  TrainConfig d;
+  validate(d);
+  EXPECT_EQ(d.instinct.reward.form, InstinctRewardForm::code);  // SPEC default
 }
 
 TEST(Rewards, TransferReward) {
