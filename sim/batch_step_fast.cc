@@ -37,27 +37,38 @@ struct Scratch {
   float bins[kLidarBins][B];
 };
 
-// lidar of one target per lane, accumulated into scratch bins (SPEC §2 pseudo-lidar)
+// one lane of the pseudo-lidar (SPEC §2): the target's bin k, its closeness v and the fraction a
+// of the bin width past the bin's start (for the aliasing into the neighbours)
+struct LidarLane {
+  int32_t k;
+  float v, a;
+};
+
+inline LidarLane lidar_lane(float ex, float ey, float range, float inv_range) {
+  constexpr float kWidth = kTwoPi / kLidarBins;
+  constexpr float kInvWidth = kLidarBins / kTwoPi;
+  const float dist = std::sqrt(ex * ex + ey * ey);
+  float angle = atan2_poly(ey, ex);
+  angle = angle < 0 ? angle + kTwoPi : angle;
+  int32_t k = static_cast<int32_t>(angle * kInvWidth);
+  k = k >= kLidarBins ? kLidarBins - 1 : k;
+  const float closeness = range - dist;
+  return {k, (closeness > 0 ? closeness : 0.0f) * inv_range, (angle - static_cast<float>(k) * kWidth) * kInvWidth};
+}
+
+// lidar of one target per lane, accumulated into scratch bins
 inline void lidar_target(Scratch& scr, float range, bool alias) {
   const float* __restrict ex_in = scr.ex;
   const float* __restrict ey_in = scr.ey;
-  constexpr float kWidth = kTwoPi / kLidarBins;
-  constexpr float kInvWidth = kLidarBins / kTwoPi;
   const float inv_range = 1.0f / range;
   const float alias_gain = alias ? 1.0f : 0.0f;
   int32_t k0[B], k1[B], k2[B];
   float s0[B], s1[B], s2[B];
 #pragma omp simd
   for (int i = 0; i < B; ++i) {
-    const float ex = ex_in[i], ey = ey_in[i];
-    const float dist = std::sqrt(ex * ex + ey * ey);
-    float angle = atan2_poly(ey, ex);
-    angle = angle < 0 ? angle + kTwoPi : angle;
-    int32_t k = static_cast<int32_t>(angle * kInvWidth);
-    k = k >= kLidarBins ? kLidarBins - 1 : k;
-    const float closeness = range - dist;
-    const float v = (closeness > 0 ? closeness : 0.0f) * inv_range;
-    const float a = (angle - static_cast<float>(k) * kWidth) * kInvWidth;
+    const LidarLane l = lidar_lane(ex_in[i], ey_in[i], range, inv_range);
+    const int32_t k = l.k;
+    const float v = l.v, a = l.a;
     k0[i] = k;
     k1[i] = (k + 1) & (kLidarBins - 1);
     k2[i] = (k + kLidarBins - 1) & (kLidarBins - 1);
@@ -79,8 +90,6 @@ inline void lidar_target(Scratch& scr, float range, bool alias) {
 
 // the same for a short-range target: bins per world, written only where the target is in range
 inline void sparse_lidar_target(const Scratch& scr, float (&world_bins)[B][kLidarBins], float range, bool alias) {
-  constexpr float kWidth = kTwoPi / kLidarBins;
-  constexpr float kInvWidth = kLidarBins / kTwoPi;
   const float* __restrict ex_in = scr.ex;
   const float* __restrict ey_in = scr.ey;
   const float range2 = range * range;
@@ -95,15 +104,9 @@ inline void sparse_lidar_target(const Scratch& scr, float (&world_bins)[B][kLida
   float s0[B], s1[B], s2[B];
 #pragma omp simd
   for (int i = 0; i < B; ++i) {
-    const float ex = ex_in[i], ey = ey_in[i];
-    const float dist = std::sqrt(ex * ex + ey * ey);
-    float angle = atan2_poly(ey, ex);
-    angle = angle < 0 ? angle + kTwoPi : angle;
-    int32_t k = static_cast<int32_t>(angle * kInvWidth);
-    k = k >= kLidarBins ? kLidarBins - 1 : k;
-    const float closeness = range - dist;
-    const float v = (closeness > 0 ? closeness : 0.0f) * inv_range;
-    const float a = (angle - static_cast<float>(k) * kWidth) * kInvWidth;
+    const LidarLane l = lidar_lane(ex_in[i], ey_in[i], range, inv_range);
+    const int32_t k = l.k;
+    const float v = l.v, a = l.a;
     k0[i] = k;
     s0[i] = v;
     s1[i] = alias_gain * a * v;
