@@ -1,18 +1,17 @@
 #include "rl/pipeline.h"
 
+
 #include <chrono>
-#include <condition_variable>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <map>
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <sstream>
-#include <thread>
 #include <toml++/toml.h>
 
 #include "common/atomic_file.h"
+#include "rl/job_pool.h"
 #include "rl/trainer.h"
 
 #ifndef IR2L_SOURCE_DIR
@@ -121,68 +120,15 @@ class Preset {
 };
 
 void run_jobs(std::vector<Job>& jobs, int workers, const std::string& git) {
-  std::mutex mu;
-  std::condition_variable cv;
-  std::vector<int> state(jobs.size(), 0);  // 0 waiting, 1 running, 2 done
-  bool failed = false;
-  auto ready = [&](std::size_t i) {
-    for (int d : jobs[i].deps)
-      if (state[static_cast<std::size_t>(d)] != 2) return false;
-    return true;
-  };
-  auto worker = [&] {
-    for (;;) {
-      std::size_t pick = jobs.size();
-      {
-        std::unique_lock<std::mutex> lock(mu);
-        for (;;) {
-          if (failed) return;
-          bool any_waiting = false;
-          for (std::size_t i = 0; i < jobs.size(); ++i)
-            if (state[i] == 0) {
-              any_waiting = true;
-              if (ready(i)) {
-                pick = i;
-                break;
-              }
-            }
-          if (pick < jobs.size() || !any_waiting) break;
-          cv.wait(lock);
-        }
-        if (pick == jobs.size()) return;
-        state[pick] = 1;
-      }
-      Job& j = jobs[pick];
-      try {
-        const fs::path d(j.dir);
-        if (fs::exists(d / "final_eval.json")) {
-          std::printf("[%s] reusing the finished run in %s\n", j.name.c_str(), j.dir.c_str());
-        } else {
-          TrainOptions o;
-          o.out_dir = j.dir;
-          o.git_revision = git;
-          o.label = j.name;
-          o.resume = fs::exists(d / "checkpoint.bin");
-          o.overwrite = !o.resume;
-          train(j.cfg, o);
-        }
-        j.final_eval = nlohmann::json::parse(read_all((d / "final_eval.json").string()));
-      } catch (const std::exception& e) {
-        j.error = e.what();
-      }
-      {
-        std::lock_guard<std::mutex> lock(mu);
-        state[pick] = 2;
-        if (!j.error.empty()) failed = true;
-      }
-      cv.notify_all();
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int w = 0; w < workers; ++w) pool.emplace_back(worker);
-  for (auto& t : pool) t.join();
-  for (const Job& j : jobs)
-    if (!j.error.empty()) throw std::runtime_error("run " + j.name + " failed: " + j.error);
+  std::vector<PoolJob> pool;
+  for (Job& j : jobs)
+    pool.push_back({j.name, j.deps, [&j, &git] {
+                      if (train_or_resume(j.cfg, j.dir, j.name, git))
+                        std::printf("[%s] reusing the finished run in %s\n", j.name.c_str(), j.dir.c_str());
+                      j.final_eval = nlohmann::json::parse(read_all((fs::path(j.dir) / "final_eval.json").string()));
+                    },
+                    {}});
+  run_job_pool(pool, workers, "run");
 }
 
 nlohmann::json stats(const std::vector<double>& v) {

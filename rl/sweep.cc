@@ -1,15 +1,14 @@
 #include "rl/sweep.h"
 
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <condition_variable>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <limits>
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -17,6 +16,7 @@
 #include <toml++/toml.h>
 
 #include "common/atomic_file.h"
+#include "rl/job_pool.h"
 #include "rl/evaluate.h"
 #include "rl/pipeline.h"
 #include "rl/train_config.h"
@@ -425,70 +425,9 @@ std::string csv_text(const fs::path& dir, const json& doc) {
   return o.str();
 }
 
-// ---- the worker pool
-struct Job {
-  std::string name;
-  std::vector<int> deps;
-  std::function<void()> run;
-  std::string error;
-};
-
-void run_jobs(std::vector<Job>& jobs, int workers) {
-  std::mutex mu;
-  std::condition_variable cv;
-  std::vector<int> state(jobs.size(), 0);  // 0 waiting, 1 running, 2 done
-  bool failed = false;
-  auto worker = [&] {
-    for (;;) {
-      std::size_t pick = jobs.size();
-      {
-        std::unique_lock<std::mutex> lock(mu);
-        for (;;) {
-          if (failed) return;
-          bool any_waiting = false;
-          for (std::size_t i = 0; i < jobs.size() && pick == jobs.size(); ++i)
-            if (state[i] == 0) {
-              any_waiting = true;
-              bool ready = true;
-              for (int d : jobs[i].deps) ready = ready && state[static_cast<std::size_t>(d)] == 2;
-              if (ready) pick = i;
-            }
-          if (pick < jobs.size() || !any_waiting) break;
-          cv.wait(lock);
-        }
-        if (pick == jobs.size()) return;
-        state[pick] = 1;
-      }
-      try {
-        jobs[pick].run();
-      } catch (const std::exception& e) {
-        jobs[pick].error = e.what();
-      }
-      {
-        std::lock_guard<std::mutex> lock(mu);
-        state[pick] = 2;
-        if (!jobs[pick].error.empty()) failed = true;
-      }
-      cv.notify_all();
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int w = 0; w < workers; ++w) pool.emplace_back(worker);
-  for (auto& t : pool) t.join();
-  for (const Job& j : jobs)
-    if (!j.error.empty()) throw std::runtime_error("sweep run " + j.name + " failed: " + j.error);
-}
-
 // a shared stage (phase1, baseline): reused when finished, resumed from its checkpoint, else fresh
 void run_stage(const TrainConfig& cfg, const fs::path& dir, const std::string& label, const std::string& git) {
-  if (fs::exists(dir / "final_eval.json")) return;
-  TrainOptions o;
-  o.out_dir = dir.string();
-  o.git_revision = git;
-  o.label = label;
-  o.resume = fs::exists(dir / "checkpoint.bin");
-  o.overwrite = !o.resume;
-  train(cfg, o);
+  train_or_resume(cfg, dir.string(), label, git);
 }
 
 bool is_empty_dir(const fs::path& p) {
@@ -683,7 +622,7 @@ SweepReport run_sweep(const SweepOptions& opt) {
     write_atomic(out / "sweep.csv", csv_text(out, spec.doc));
   };
 
-  std::vector<Job> job_list;
+  std::vector<PoolJob> job_list;
   const std::string git = opt.git_revision;
   std::vector<SweepTrial> todo;
   for (const SweepTrial& t : mine) {
@@ -773,7 +712,7 @@ SweepReport run_sweep(const SweepOptions& opt) {
     std::fflush(stdout);
   }
   try {
-    run_jobs(job_list, jobs);
+    run_job_pool(job_list, jobs, "sweep run");
   } catch (...) {
     rewrite_csv();
     throw;

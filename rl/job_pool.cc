@@ -1,0 +1,74 @@
+#include "rl/job_pool.h"
+
+#include <condition_variable>
+#include <filesystem>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+
+#include "rl/trainer.h"
+
+namespace ir2l::rl {
+
+void run_job_pool(std::vector<PoolJob>& jobs, int workers, const std::string& what) {
+  std::mutex mu;
+  std::condition_variable cv;
+  std::vector<int> state(jobs.size(), 0);  // 0 waiting, 1 running, 2 done
+  bool failed = false;
+  auto worker = [&] {
+    for (;;) {
+      std::size_t pick = jobs.size();
+      {
+        std::unique_lock<std::mutex> lock(mu);
+        for (;;) {
+          if (failed) return;
+          bool any_waiting = false;
+          for (std::size_t i = 0; i < jobs.size() && pick == jobs.size(); ++i)
+            if (state[i] == 0) {
+              any_waiting = true;
+              bool ready = true;
+              for (int d : jobs[i].deps) ready = ready && state[static_cast<std::size_t>(d)] == 2;
+              if (ready) pick = i;
+            }
+          if (pick < jobs.size() || !any_waiting) break;
+          cv.wait(lock);
+        }
+        if (pick == jobs.size()) return;
+        state[pick] = 1;
+      }
+      try {
+        jobs[pick].run();
+      } catch (const std::exception& e) {
+        jobs[pick].error = e.what();
+      }
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        state[pick] = 2;
+        if (!jobs[pick].error.empty()) failed = true;
+      }
+      cv.notify_all();
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int w = 0; w < workers; ++w) pool.emplace_back(worker);
+  for (auto& t : pool) t.join();
+  for (const PoolJob& j : jobs)
+    if (!j.error.empty()) throw std::runtime_error(what + " " + j.name + " failed: " + j.error);
+}
+
+bool train_or_resume(const TrainConfig& cfg, const std::string& dir, const std::string& label,
+                     const std::string& git_revision) {
+  namespace fs = std::filesystem;
+  const fs::path d(dir);
+  if (fs::exists(d / "final_eval.json")) return true;
+  TrainOptions o;
+  o.out_dir = dir;
+  o.git_revision = git_revision;
+  o.label = label;
+  o.resume = fs::exists(d / "checkpoint.bin");
+  o.overwrite = !o.resume;
+  train(cfg, o);
+  return false;
+}
+
+}  // namespace ir2l::rl

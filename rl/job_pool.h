@@ -1,0 +1,29 @@
+// Independent training runs on a few worker threads (the pipeline's stages and runs, a sweep's
+// trials): each job starts once the jobs it depends on are done; after the first failure no new job
+// starts, and the failure is rethrown naming the job.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "rl/train_config.h"
+
+namespace ir2l::rl {
+
+struct PoolJob {
+  std::string name;
+  std::vector<int> deps;  // indices of jobs that must finish first
+  std::function<void()> run;
+  std::string error;      // filled when run() threw
+};
+
+// `what` starts the error message: "<what> <name> failed: <error>"
+void run_job_pool(std::vector<PoolJob>& jobs, int workers, const std::string& what);
+
+// A run folder is reused when finished (final_eval.json), resumed from its checkpoint when
+// interrupted, else trained fresh. Returns true when it was reused.
+bool train_or_resume(const TrainConfig& cfg, const std::string& dir, const std::string& label,
+                     const std::string& git_revision);
+
+}  // namespace ir2l::rl
