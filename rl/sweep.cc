@@ -624,18 +624,18 @@ SweepReport run_sweep(const SweepOptions& opt) {
 
   std::vector<PoolJob> job_list;
   const std::string git = opt.git_revision;
-  std::vector<SweepTrial> todo;
+  std::vector<SweepTrial> pending;
   for (const SweepTrial& t : mine) {
     const fs::path td = out / "trials" / t.name();
     if (fs::exists(td / "trial.json")) {
       ++rep.trials_skipped;
       continue;
     }
-    if (opt.max_trials >= 0 && static_cast<int>(todo.size()) >= opt.max_trials) continue;
-    todo.push_back(t);
+    if (opt.max_trials >= 0 && static_cast<int>(pending.size()) >= opt.max_trials) continue;
+    pending.push_back(t);
   }
   // phase1 is needed by unfinished trials; baselines for every seed of this shard
-  const bool need_phase1 = !todo.empty();
+  const bool need_phase1 = !pending.empty();
   int phase1 = -1;
   if (need_phase1) {
     const TrainConfig c = phase1_config(preset, out);
@@ -651,8 +651,8 @@ SweepReport run_sweep(const SweepOptions& opt) {
   }
   std::mutex count_mu;
   int done = 0;
-  const int n_todo = static_cast<int>(todo.size());
-  for (const SweepTrial& t : todo) {
+  const int n_pending = static_cast<int>(pending.size());
+  for (const SweepTrial& t : pending) {
     const TrainConfig c2 = phase2_config(preset, out, t);
     const fs::path td = out / "trials" / t.name();
     const TrainConfig ct = transfer_config(preset, t.seed, (td / "phase2" / "checkpoint.bin").string());
@@ -691,7 +691,7 @@ SweepReport run_sweep(const SweepOptions& opt) {
         k = ++done;
       }
       if (!opt.quiet)
-        std::printf("sweep: trial %d/%d %s: training collisions %.0f, eval reward median %.4g (%.1f s)\n", k, n_todo,
+        std::printf("sweep: trial %d/%d %s: training collisions %.0f, eval reward median %.4g (%.1f s)\n", k, n_pending,
                     t.name().c_str(), tr.collisions, tr.median, tr.wall + p2.wall);
       std::fflush(stdout);
     }, ""});
@@ -707,7 +707,7 @@ SweepReport run_sweep(const SweepOptions& opt) {
         std::printf("sweep: note: '%s' has no effect with instinct.reward_form = \"%s\" (sweep instinct.reward_form too)\n",
                     k.c_str(), c2.instinct.reward_form.c_str());
     std::printf("sweep %s: %zu trials%s, %d finished, %d to run, %d jobs x %d threads, out %s\n", preset.path().c_str(),
-                mine.size(), opt.shard.empty() ? "" : (" (shard " + opt.shard + ")").c_str(), rep.trials_skipped, n_todo,
+                mine.size(), opt.shard.empty() ? "" : (" (shard " + opt.shard + ")").c_str(), rep.trials_skipped, n_pending,
                 jobs, tpt, opt.out_dir.c_str());
     std::fflush(stdout);
   }
