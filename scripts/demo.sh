@@ -8,6 +8,18 @@ cmake --build build/demo -j"$(nproc)" --target ir2l
 ir2l=build/demo/apps/ir2l
 mkdir -p runs/demo
 
+echo "== the paper's experiment at the tiny preset (Phase 1, Phase 2, baselines, transfer; ~1-2 min)"
+"$ir2l" pipeline --preset tiny --out runs/demo/pipeline --overwrite
+/usr/bin/python3 - runs/demo/pipeline/summary.json <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+print("summary.json (tiny preset: too small to learn the tasks; it shows the machinery):")
+for target, methods in s["results"].items():
+    for method, r in methods.items():
+        print(f"  {target:8s} {method:10s} training collisions (median over seeds) {r['training_collisions']['median']:8.0f}"
+              f"   final eval reward median {r['eval_reward']['median']:8.3f}")
+PY
+
 echo "== 16,384 worlds of each task with a random policy (throughput on this machine)"
 for task in goal buttons push; do
   "$ir2l" rollout --task "$task" --worlds 16384 --steps 200
