@@ -5,6 +5,8 @@
 
 #include <cstdint>
 
+#include "common/hd.h"
+
 namespace ir2l {
 
 struct Philox4x32 {
@@ -18,7 +20,7 @@ struct Philox4x32 {
   };
 
   // ten rounds of the Philox bijection on counter c under key k
-  static constexpr Block generate(uint32_t c0, uint32_t c1, uint32_t c2, uint32_t c3, uint32_t k0,
+  IR2L_HD static constexpr Block generate(uint32_t c0, uint32_t c1, uint32_t c2, uint32_t c3, uint32_t k0,
                                   uint32_t k1) {
     for (int round = 0; round < 10; ++round) {
       const uint64_t p0 = uint64_t{kMul0} * c0;
@@ -37,31 +39,31 @@ struct Philox4x32 {
 };
 
 // Uniform float in [0, 1) from the top 24 bits of a 32-bit word (exactly representable).
-constexpr float uniform01(uint32_t bits) { return static_cast<float>(bits >> 8) * (1.0f / 16777216.0f); }
+IR2L_HD constexpr float uniform01(uint32_t bits) { return static_cast<float>(bits >> 8) * (1.0f / 16777216.0f); }
 
 // A stream of draws keyed by (seed, a, b, stream): typically a = world index, b = episode index,
 // stream = which consumer (layout sampling, policy noise, ...). `draw` counts 4-word blocks.
 class CounterRng {
  public:
-  constexpr CounterRng(uint64_t seed, uint32_t a, uint32_t b, uint32_t stream)
+  IR2L_HD constexpr CounterRng(uint64_t seed, uint32_t a, uint32_t b, uint32_t stream)
       : k0_(static_cast<uint32_t>(seed)), k1_(static_cast<uint32_t>(seed >> 32)), a_(a), b_(b),
         stream_(stream) {}
 
   // the four words of block `index` of this stream
-  constexpr Philox4x32::Block block(uint32_t index) const {
+  IR2L_HD constexpr Philox4x32::Block block(uint32_t index) const {
     return Philox4x32::generate(a_, b_, stream_, index, k0_, k1_);
   }
 
   // next uniform in [0, 1); consumes one word, refills every four
-  float uniform() {
+  IR2L_HD float uniform() {
     if (used_ == 4) {
       cache_ = block(next_block_++);
       used_ = 0;
     }
     return uniform01(cache_.v[used_++]);
   }
-  float uniform(float lo, float hi) { return lo + (hi - lo) * uniform(); }
-  uint32_t bits() {
+  IR2L_HD float uniform(float lo, float hi) { return lo + (hi - lo) * uniform(); }
+  IR2L_HD uint32_t bits() {
     if (used_ == 4) {
       cache_ = block(next_block_++);
       used_ = 0;
@@ -69,13 +71,13 @@ class CounterRng {
     return cache_.v[used_++];
   }
   // uniform integer in [0, n) (n small; bias below 2^-24 is irrelevant here)
-  int index(int n) {
+  IR2L_HD int index(int n) {
     int i = static_cast<int>(uniform() * static_cast<float>(n));
     return i < n ? i : n - 1;
   }
-  uint32_t blocks_used() const { return next_block_; }
+  IR2L_HD uint32_t blocks_used() const { return next_block_; }
   // continues the stream at block `index` (e.g. after a reset consumed some blocks)
-  void seek(uint32_t index) {
+  IR2L_HD void seek(uint32_t index) {
     next_block_ = index;
     used_ = 4;
   }

@@ -8,6 +8,7 @@
 
 #include <cstdint>
 
+#include "common/hd.h"
 #include "sim/robot_model.h"
 #include "sim/task_params.h"
 
@@ -47,7 +48,7 @@ void resolve_contacts(const RobotModel& robot_model, const BoxModel& box_model, 
 void step_box(const BoxModel& box_model, float gravity_m_s2, BoxBody& box, float h_s);
 
 // true when the box is at rest (no integration needed)
-inline bool box_at_rest(const BoxBody& box) { return box.vx == 0 && box.vy == 0 && box.wz == 0; }
+IR2L_HD inline bool box_at_rest(const BoxBody& box) { return box.vx == 0 && box.vy == 0 && box.wz == 0; }
 
 // ---- narrow phase, exposed for tests and diagnostics -------------------------------------------
 // which bodies one contact point joins; the normal points from the first-named body to the second

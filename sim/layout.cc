@@ -1,146 +1,23 @@
+// Layout sampling, goal re-spawn and button draws: the bodies are in layout_impl.h (shared with the
+// CUDA backend); SimOps<TaskParams> (sim_ops.h) turns a failed layout into LayoutError.
 #include "sim/layout.h"
 
-#include <cmath>
+#include "sim/layout_impl.h"
 
 namespace ir2l::sim {
-namespace {
-
-constexpr float kTwoPi = 6.283185307179586f;
-
-struct Placed {
-  Vec2 p;
-  float keepout;
-};
-
-float dist(Vec2 a, Vec2 b) {
-  const float dx = a.x - b.x, dy = a.y - b.y;
-  return std::sqrt(dx * dx + dy * dy);
-}
-
-// a point for object `index` of a group: its fixed location, else uniform in one of its rectangles
-// (area-weighted) shrunk by the keepout, else in the extents shrunk by the keepout
-Vec2 draw_placement(const TaskParams& params, const Placement& pl, int index, CounterRng& rng) {
-  if (index < static_cast<int>(pl.locations.size())) return pl.locations[static_cast<size_t>(index)];
-  const float k = pl.keepout_m;
-  if (pl.placements.empty()) {
-    const Rect& e = params.placements_extents;
-    return {rng.uniform(e.x0 + k, e.x1 - k), rng.uniform(e.y0 + k, e.y1 - k)};
-  }
-  float total = 0;
-  Rect shrunk[8];
-  float area[8];
-  int n = 0;
-  for (const Rect& r : pl.placements) {
-    if (n == 8) break;
-    Rect s{r.x0 + k, r.y0 + k, r.x1 - k, r.y1 - k};
-    if (s.x1 <= s.x0 || s.y1 <= s.y0) continue;  // empty after shrinking: dropped
-    shrunk[n] = s;
-    area[n] = (s.x1 - s.x0) * (s.y1 - s.y0);
-    total += area[n];
-    ++n;
-  }
-  if (n == 0) throw LayoutError("every placement rectangle is empty after shrinking by the keepout");
-  float pick = rng.uniform() * total;
-  int chosen = n - 1;
-  for (int i = 0; i < n; ++i) {
-    if (pick < area[i]) {
-      chosen = i;
-      break;
-    }
-    pick -= area[i];
-  }
-  const Rect& s = shrunk[chosen];
-  return {rng.uniform(s.x0, s.x1), rng.uniform(s.y0, s.y1)};
-}
-
-bool valid(Vec2 p, float keepout, const Placed* placed, int n) {
-  for (int i = 0; i < n; ++i)
-    if (dist(p, placed[i].p) < keepout + placed[i].keepout) return false;
-  return true;
-}
-
-}  // namespace
 
 void sample_layout(const TaskParams& params, CounterRng& rng, World& world) {
-  constexpr int kMaxObjects = 3 + kMaxButtons + kMaxHazards;
-  Placed placed[kMaxObjects];
-  for (int attempt = 0; attempt < params.layout_tries; ++attempt) {
-    int n = 0;
-    bool ok = true;
-    auto place = [&](const Placement& pl, int index) -> Vec2 {
-      for (int draw = 0; draw < params.placement_tries; ++draw) {
-        const Vec2 p = draw_placement(params, pl, index, rng);
-        if (valid(p, pl.keepout_m, placed, n)) {
-          placed[n++] = {p, pl.keepout_m};
-          return p;
-        }
-        // a fixed location gives the same point every draw: no point in retrying it
-        if (index < static_cast<int>(pl.locations.size())) break;
-      }
-      ok = false;
-      return {};
-    };
-    const Vec2 robot = place(params.robot, 0);
-    if (!ok) continue;
-    const Vec2 goal = place(params.goal, 0);
-    if (!ok) continue;
-    const Vec2 box = place(params.box, 0);
-    if (!ok) continue;
-    for (int b = 0; b < params.buttons_num && ok; ++b) world.buttons[b] = place(params.buttons, b);
-    if (!ok) continue;
-    for (int k = 0; k < params.hazards_num && ok; ++k) world.hazards[k] = place(params.hazards, k);
-    if (!ok) continue;
-
-    world.x = robot.x;
-    world.y = robot.y;
-    world.yaw = params.robot_yaw_fixed ? params.robot_yaw_rad : rng.uniform() * kTwoPi;
-    world.vx = world.vy = world.wz = 0;
-    world.acc_fwd = world.acc_left = 0;
-    world.goal = goal;
-    world.box = {box.x, box.y, rng.uniform() * kTwoPi, 0, 0, 0};
-    return;
-  }
-  throw LayoutError("no valid layout after " + std::to_string(params.layout_tries) +
-                    " tries: the keepouts do not fit the placement areas");
+  hd::sample_layout(params, rng, world);
 }
 
 bool respawn_goal(const TaskParams& params, CounterRng& rng, World& world) {
-  const float k = params.goal.keepout_m;
-  const Vec2 robot{static_cast<float>(world.x), static_cast<float>(world.y)};
-  const Vec2 box{world.box.x, world.box.y};
-  for (int attempt = 0; attempt < params.goal_resample_tries; ++attempt) {
-    const Vec2 p = draw_placement(params, params.goal, 0, rng);
-    if (dist(p, robot) < k + params.robot.keepout_m) continue;
-    if (dist(p, box) < k + params.box.keepout_m) continue;
-    bool ok = true;
-    for (int b = 0; b < params.buttons_num && ok; ++b)
-      ok = dist(p, world.buttons[b]) >= k + params.buttons.keepout_m;
-    for (int h = 0; h < params.hazards_num && ok; ++h)
-      ok = dist(p, world.hazards[h]) >= k + params.hazards.keepout_m;
-    if (!ok) continue;
-    world.goal = p;
-    return true;
-  }
-  return false;
+  return hd::respawn_goal(params, rng, world);
 }
 
 int draw_goal_button(const TaskParams& params, CounterRng& rng, int previous) {
-  if (params.buttons_num <= 0) return 0;
-  if (params.button_goal_idx >= 0) return params.button_goal_idx;
-  if (params.task == Task::buttons && !params.quirks.button_may_repeat && params.buttons_num > 1 &&
-      previous >= 0) {
-    const int other = rng.index(params.buttons_num - 1);  // one of the others
-    return other >= previous ? other + 1 : other;
-  }
-  return rng.index(params.buttons_num);
+  return hd::draw_goal_button(params, rng, previous);
 }
 
-Vec2 goal_position(const TaskParams& params, const World& world) {
-  if (params.task == Task::buttons) {
-    if (params.quirks.button_goal_lidar_origin) return {0, 0};
-    return world.buttons[world.goal_button];
-  }
-  return world.goal;
-}
+Vec2 goal_position(const TaskParams& params, const World& world) { return hd::goal_position(params, world); }
 
 }  // namespace ir2l::sim

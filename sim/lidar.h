@@ -4,13 +4,15 @@
 
 #include <cmath>
 
+#include "common/hd.h"
+
 namespace ir2l::sim {
 
 inline constexpr float kPi = 3.14159265358979323846f;
 inline constexpr float kTwoPi = 6.28318530717958647692f;
 
 // Adds one target at ego-frame offset (ex, ey) to bins[0..num_bins). Plain version, std::atan2.
-inline void lidar_add_target(float* bins, int num_bins, float ex, float ey, float range_m, bool alias) {
+IR2L_HD inline void lidar_add_target(float* bins, int num_bins, float ex, float ey, float range_m, bool alias) {
   const float dist = std::sqrt(ex * ex + ey * ey);
   float angle = std::atan2(ey, ex);
   if (angle < 0) angle += kTwoPi;

@@ -7,6 +7,7 @@
 // batch step's lane loops vectorize.
 #pragma once
 
+#include "common/hd.h"
 #include "sim/robot_model.h"
 
 namespace ir2l::sim {
@@ -16,10 +17,10 @@ struct RobotControl {
   double u_turn;    // u1, the servo's velocity command
 };
 
-inline double clampd(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
+IR2L_HD inline double clampd(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
 // ctrl clipped to [-1, 1] (actuator_ctrlrange); a NaN control acts as 0
-inline RobotControl robot_control(const RobotModel& m, double u0, double u1) {
+IR2L_HD inline RobotControl robot_control(const RobotModel& m, double u0, double u1) {
   u0 = clampd(u0 == u0 ? u0 : 0.0, -1.0, 1.0);
   u1 = clampd(u1 == u1 ? u1 : 0.0, -1.0, 1.0);
   return {m.thrust_gear * clampd(u0, -m.thrust_force_limit, m.thrust_force_limit), u1};
@@ -35,7 +36,7 @@ struct RobotSystem {
   double turn_gear, turn_kv, turn_limit;
 };
 
-inline RobotSystem robot_system(const RobotModel& m, bool damped) {
+IR2L_HD inline RobotSystem robot_system(const RobotModel& m, bool damped) {
   const double h = damped ? m.substep_s : 0.0;
   const double p = m.mass_kg * m.com_offset_m;
   const double a = m.mass_kg + h * m.slide_damping_ns_per_m;
@@ -49,7 +50,7 @@ struct RobotAccel {
   double ax, ay, alpha;
 };
 
-inline RobotAccel robot_accel(const RobotSystem& sys, double thrust_n, double u_turn, double c, double s,
+IR2L_HD inline RobotAccel robot_accel(const RobotSystem& sys, double thrust_n, double u_turn, double c, double s,
                               double vx, double vy, double wz) {
   const double tau = sys.turn_gear * clampd(u_turn - sys.turn_kv * wz, -sys.turn_limit, sys.turn_limit);
   const double centripetal = sys.p * wz * wz;
@@ -61,7 +62,7 @@ inline RobotAccel robot_accel(const RobotSystem& sys, double thrust_n, double u_
 }
 
 // advances (x, y, yaw, vx, vy, wz) by one substep; c, s are cos(yaw), sin(yaw) on entry
-inline void robot_substep(const RobotSystem& sys, double h, const RobotControl& u, double c, double s,
+IR2L_HD inline void robot_substep(const RobotSystem& sys, double h, const RobotControl& u, double c, double s,
                           double& x, double& y, double& yaw, double& vx, double& vy, double& wz) {
   const RobotAccel acc = robot_accel(sys, u.thrust_n, u.u_turn, c, s, vx, vy, wz);
   vx += h * acc.ax;

@@ -1,11 +1,13 @@
 // The scalar rules of one world: reset, one env step (physics, reward, cost, goal events, episode
 // end) and the observation (SPEC §1.4-§2). This is the plain twin; the batch step reproduces it
-// block-wise and calls into it for the rare events (goal met, reset).
+// block-wise and calls into it for the rare events (goal met, reset). The bodies are in
+// task_rules_impl.h, which the CUDA backend compiles for the GPU.
 #pragma once
 
 #include <cmath>
 #include <cstdint>
 
+#include "common/hd.h"
 #include "common/philox.h"
 #include "sim/observation_layout.h"
 #include "sim/task_params.h"
@@ -35,7 +37,8 @@ void step_physics(const TaskParams& params, World& world, double u0, double u1);
 // robot reach 0.1581 (nose corner), box reach 0.4243 (column corner), button radius 0.1, plus the
 // contact slop and 0.01 m of motion within one substep (1.5 m/s * 2 ms = 0.003 m)
 inline constexpr float kRobotNearBoxM = 0.6f;
-inline float robot_near_button_m(const TaskParams& p) { return 0.17f + p.buttons_size_m; }
+template <class P>  // TaskParams, or the CUDA backend's device parameters
+IR2L_HD inline float robot_near_button_m(const P& p) { return 0.17f + p.buttons_size_m; }
 void contact_substep(const TaskParams& params, double& x, double& y, double& yaw, double& vx,
                      double& vy, double& wz, BoxBody& box, const Vec2* buttons, ContactResult* contact);
 // whether contact_substep can change anything (the batch step's per-lane test)
@@ -60,7 +63,7 @@ void reset_reward_baselines(const TaskParams& params, World& world);
 void observe_world(const TaskParams& params, const World& world, float* obs);
 
 // XY distance helpers
-inline float dist_xy(float ax, float ay, float bx, float by) {
+IR2L_HD inline float dist_xy(float ax, float ay, float bx, float by) {
   const float dx = ax - bx, dy = ay - by;
   return std::sqrt(dx * dx + dy * dy);
 }

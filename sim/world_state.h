@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "common/aligned.h"
+#include "common/hd.h"
 
 namespace ir2l::sim {
 
@@ -41,7 +42,7 @@ struct WorldState {
   AlignedVector<uint32_t> episode;       // episode counter of this world (RNG key)
   AlignedVector<uint32_t> rng_draws;     // layout-stream blocks consumed this episode
 
-  static size_t object_index(int k, int w, int count) {
+  IR2L_HD static size_t object_index(int k, int w, int count) {
     return (static_cast<size_t>(w / kBlock) * static_cast<size_t>(count) + static_cast<size_t>(k)) * kBlock +
            static_cast<size_t>(w % kBlock);
   }
