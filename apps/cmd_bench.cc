@@ -2,9 +2,12 @@
 // (measured FP32 FMA peak, measured memory bandwidth). Medians over repeats, one run.
 #include <omp.h>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <iostream>
@@ -14,6 +17,7 @@
 #include <vector>
 
 #include "apps/commands.h"
+#include "apps/rollout_loop.h"
 #include "common/atomic_file.h"
 #include "common/philox.h"
 #include "kernels/bandwidth.h"
@@ -35,6 +39,10 @@ struct BenchArgs {
   int train_updates = 2, paper_steps = 250;
   bool no_train = false;
   std::string tasks = "goal,buttons,push";
+  // HDF5 logging: a Task Goal rollout with and without RolloutWriter, files in log_dir
+  int log_worlds = 2048, log_steps = 200, log_repeats = 3;
+  std::string log_dir;  // empty: the system's temporary folder
+  bool no_log = false;
 };
 
 void progress(const std::string& what) {
@@ -100,9 +108,106 @@ json rate_entry(double fast, double plain) {
   return {{"fast", fast}, {"plain", plain}, {"ratio", plain > 0 ? fast / plain : 0.0}};
 }
 
+// HDF5 logging (io/rollout_writer.h at default settings: uncompressed, a flush every 1000 steps):
+// the same Task Goal rollout (fixed seed) with and without recording every transition, alternating,
+// medians over repeats; for the write rate, the limit is a plain sequential write of as many bytes
+// (fwrite in 8 MiB blocks, no fsync — as HDF5's flush) into the same folder. Two policies: uniform
+// random actions (the simulator alone: the hardest case for the writer) and an untrained IR2L agent
+// at the small preset's size (3x64 policy + instinct, the networks in the loop as in a real export).
+json logging_figures(const BenchArgs& a) {
+  namespace fs = std::filesystem;
+  const fs::path dir = a.log_dir.empty() ? fs::temp_directory_path() : fs::path(a.log_dir);
+  const std::string stem = (dir / ("ir2l_bench_" + std::to_string(::getpid()))).string();
+  const sim::TaskParams params = sim::default_task_params(sim::Task::goal);
+  RolloutLoopOptions o;
+  o.worlds = a.log_worlds;
+  o.steps = a.log_steps;
+  o.seed = 1;
+  o.threads = a.threads;
+  LoadedAgent agent;
+  agent.cfg.phase = "instinct";  // builds a fresh policy and instinct
+  agent.cfg.network.hidden_width = 64;
+  agent.cfg.threads = a.threads;
+  agent.agent = rl::build_agent(agent.cfg);
+
+  auto one = [&](const char* label, const LoadedAgent* who) {
+    std::vector<double> without, with, write_rate, busy;
+    double bytes = 0;
+    for (int r = 0; r < a.log_repeats; ++r) {
+      progress(std::string("HDF5 logging, ") + label + ", without, repeat " + std::to_string(r + 1));
+      const RolloutLoopStats base = run_rollout_loop(o, params, who, nullptr);
+      without.push_back(base.samples / base.wall);
+      progress(std::string("HDF5 logging, ") + label + ", with, repeat " + std::to_string(r + 1));
+      io::RolloutWriterOptions w;
+      w.path = stem + ".h5";
+      w.overwrite = true;
+      w.num_worlds = o.worlds;
+      w.stride = (o.worlds + sim::kBlock - 1) / sim::kBlock * sim::kBlock;
+      w.episode_length = params.num_steps;
+      w.seed = o.seed;
+      w.config_json = R"({"command": "bench"})";
+      w.git_revision = IR2L_GIT_REVISION;
+      double rate = 0;
+      {
+        io::RolloutWriter writer(w);
+        const RolloutLoopStats s = run_rollout_loop(o, params, who, &writer);
+        rate = s.samples / s.wall;
+        bytes = writer.bytes_written();
+        write_rate.push_back(bytes / s.wall);
+        busy.push_back(writer.writer_seconds() / s.wall);
+      }
+      with.push_back(rate);
+      std::error_code ec;
+      fs::remove(w.path, ec);
+    }
+    const double f = median(without), l = median(with);
+    return json{{"steps_per_s_without_logging", f},
+                {"steps_per_s_with_logging", l},
+                {"overhead", 1.0 - l / f},
+                {"ratio", l / f},
+                {"write_mbytes_per_s", median(write_rate) / 1e6},
+                {"writer_thread_busy_fraction", median(busy)},
+                {"mbytes_per_run", bytes / 1e6}};
+  };
+  json j;
+  j["workload"] = {{"task", "goal"}, {"worlds", o.worlds}, {"steps", o.steps}, {"threads", a.threads},
+                   {"repeats", a.log_repeats}, {"folder", dir.string()}, {"compress", 0}, {"flush_every", 1000}};
+  j["random_policy"] = one("random policy", nullptr);
+  j["agent_3x64"] = one("IR2L agent 3x64", &agent);
+
+  // the limit: a plain buffered sequential write of as many bytes into the same folder
+  progress("HDF5 logging, plain sequential write (the limit)");
+  const double bytes = j["random_policy"]["mbytes_per_run"].get<double>() * 1e6;
+  std::vector<char> block(8u << 20, 1);
+  std::vector<double> raw;
+  for (int r = 0; r < a.log_repeats; ++r) {
+    const std::string path = stem + ".raw";
+    const auto t0 = std::chrono::steady_clock::now();
+    {
+      std::FILE* fp = std::fopen(path.c_str(), "wb");
+      if (!fp) throw std::runtime_error(path + ": cannot write (--log-dir)");
+      for (double done = 0; done < bytes; done += static_cast<double>(block.size()))
+        if (std::fwrite(block.data(), 1, block.size(), fp) != block.size()) {
+          std::fclose(fp);
+          throw std::runtime_error(path + ": write failed (disk full?)");
+        }
+      std::fclose(fp);
+    }
+    raw.push_back(bytes / std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    std::error_code ec;
+    fs::remove(path, ec);
+  }
+  j["plain_write_mbytes_per_s"] = median(raw) / 1e6;
+  for (const char* k : {"random_policy", "agent_3x64"})
+    j[k]["fraction_of_plain_write"] = j[k]["write_mbytes_per_s"].get<double>() / j["plain_write_mbytes_per_s"].get<double>();
+  return j;
+}
+
 void run_bench(const BenchArgs& a) {
   if (a.threads <= 0 || a.worlds <= 0 || a.env_steps <= 0 || a.batch <= 0 || a.repeats <= 0 || !(a.bandwidth_mib > 0))
     throw std::invalid_argument("--threads, --worlds, --env-steps, --batch, --repeats and --bandwidth-mib must be > 0");
+  if (a.log_worlds <= 0 || a.log_steps <= 0 || a.log_repeats <= 0)
+    throw std::invalid_argument("--log-worlds, --log-steps and --log-repeats must be > 0");
   std::vector<std::pair<std::string, sim::Task>> tasks;
   std::string list = a.tasks + ",";
   for (size_t pos; (pos = list.find(',')) != std::string::npos; list.erase(0, pos + 1)) {
@@ -169,6 +274,7 @@ void run_bench(const BenchArgs& a) {
     kernels::PpoUpdateWorkload ppo(a.batch);
     report["ppo_update_sample_epochs_per_s"] = kernel_entry("PPO update (instinct actor + critic)", ppo, a.batch);
   }
+  if (!a.no_log) report["hdf5_logging"] = logging_figures(a);
   if (!a.no_train) {
     // end to end: rollout + PPO update of a policy on Task Goal (Phase 1), timed over whole updates
     auto train_rate = [&](const char* label, int width, int worlds, int steps, int updates) {
@@ -234,8 +340,22 @@ void run_bench(const BenchArgs& a) {
     for (auto& [size, e] : report["training_samples_per_s"].items())
       std::printf("%-44s %14.4g %14s %8s %12s\n", ("training samples/s, " + size + " (" + e["tower"].get<std::string>() + ")").c_str(),
                   e["samples_per_s"].get<double>(), "-", "-", "-");
+  if (report.contains("hdf5_logging")) {
+    const json& h = report["hdf5_logging"];
+    for (const char* k : {"random_policy", "agent_3x64"}) {
+      const json& e = h[k];
+      std::printf("%-44s %14.4g %14.4g %7.2fx %11.1f%%   overhead %.1f %%\n",
+                  (std::string("steps/s logged to HDF5, ") + k).c_str(), e["steps_per_s_with_logging"].get<double>(),
+                  e["steps_per_s_without_logging"].get<double>(), e["ratio"].get<double>(),
+                  100 * e["fraction_of_plain_write"].get<double>(), 100 * e["overhead"].get<double>());
+    }
+    std::printf("%-44s %14.4g %14.4g %8s %12s\n", "HDF5 write MB/s (random policy) vs plain write",
+                h["random_policy"]["write_mbytes_per_s"].get<double>(), h["plain_write_mbytes_per_s"].get<double>(), "-",
+                "-");
+  }
   std::printf("(env: of memory bandwidth, bytes moved per step / measured triad bandwidth; kernels: of the "
-              "measured FMA peak; training: rollout + PPO update of a Task Goal policy, no plain twin)\n");
+              "measured FMA peak; training: rollout + PPO update of a Task Goal policy, no plain twin; HDF5: the "
+              "twin is the same rollout without logging, the limit a plain sequential write of as many bytes)\n");
 }
 
 }  // namespace
@@ -258,6 +378,12 @@ void add_bench_command(CLI::App& app) {
                   "Steps per world of the one paper-size update timed (24 worlds, 3x512)")->capture_default_str();
   cmd->add_flag("--no-train", args->no_train, "Skip the end-to-end training figures");
   cmd->add_option("--tasks", args->tasks, "Comma-separated tasks for the env figures")->capture_default_str();
+  cmd->add_option("--log-worlds", args->log_worlds, "Worlds of the HDF5 logging rollout (Task Goal)")->capture_default_str();
+  cmd->add_option("--log-steps", args->log_steps, "Steps of the HDF5 logging rollout")->capture_default_str();
+  cmd->add_option("--log-repeats", args->log_repeats, "Repeats of the HDF5 logging figures (median reported)")
+      ->capture_default_str();
+  cmd->add_option("--log-dir", args->log_dir, "Folder for the HDF5 logging files (default: the temporary folder)");
+  cmd->add_flag("--no-log", args->no_log, "Skip the HDF5 logging figures");
   cmd->callback([args] { run_command("bench", [&] { run_bench(*args); }); });
 }
 

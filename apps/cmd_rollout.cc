@@ -10,7 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/commands.h"
-#include "common/philox.h"
+#include "apps/rollout_loop.h"
 #include "io/rollout_writer.h"
 #include "sim/batch_env.h"
 #include "sim/task_preset.h"
@@ -26,64 +26,37 @@ struct RolloutArgs {
   std::string out;
   int compress = 0, flush_every = 1000;
   bool overwrite = false, baseline = false;
+  std::string checkpoint;  // non-empty: the agent of this checkpoint acts (instead of --policy)
+  bool sample = false;     // with --checkpoint: draw the policy action from its Gaussian
+  bool task_given = false; // --task or --preset on the command line (else the checkpoint's task)
 };
 
-struct RunStats {
-  double env_seconds = 0, wall = 0, total_reward = 0, total_cost = 0, samples = 0;
-  long episodes = 0;
-  int batch_steps = 0;
-};
-
-RunStats run_once(const RolloutArgs& args, const sim::TaskParams& params, int threads, io::RolloutWriter* writer) {
-  sim::BatchEnv env(params, args.worlds, args.seed,
-                    {threads, args.mode == "fast" ? sim::StepMode::fast : sim::StepMode::plain});
-  const auto stride = static_cast<size_t>(env.stride());
-  AlignedVector<float> obs(sim::kObsDim * stride), actions(2 * stride, 0.0f), reward(stride), cost(stride);
-  AlignedVector<float> terminal_obs(writer ? sim::kObsDim * stride : 0);
-  std::vector<uint8_t> done(stride);
-  std::vector<int> completed(args.episodes > 0 ? static_cast<size_t>(args.worlds) : 0, 0);
-  int worlds_left = args.worlds;
-  env.reset(obs.data());
-  const sim::StepOutput out{obs.data(), reward.data(), cost.data(), done.data(),
-                            writer ? terminal_obs.data() : nullptr, nullptr};
-
-  RunStats s;
-  const auto start = std::chrono::steady_clock::now();
-  if (writer) writer->begin(obs.data(), env.state());
-  for (int t = 0; args.episodes > 0 ? worlds_left > 0 : t < args.steps; ++t) {
-    // uniform random actions in [-1, 1]^2 from each world's action stream
-#pragma omp parallel for schedule(static) num_threads(threads)
-    for (int w = 0; w < args.worlds; ++w) {
-      const auto b = CounterRng(args.seed, static_cast<uint32_t>(w), static_cast<uint32_t>(t), kStreamActions).block(0);
-      actions[static_cast<size_t>(w)] = uniform01(b.v[0]) * 2.0f - 1.0f;
-      actions[stride + static_cast<size_t>(w)] = uniform01(b.v[1]) * 2.0f - 1.0f;
-    }
-    const auto t0 = std::chrono::steady_clock::now();
-    env.step(actions.data(), out);
-    s.env_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    // the recorded action is the executed one (the env clips to [-1, 1]; these already are)
-    if (writer) writer->record(io::step_record(out, actions.data(), env.state()));
-    for (int w = 0; w < args.worlds; ++w) {
-      const auto i = static_cast<size_t>(w);
-      s.total_reward += reward[i];
-      s.total_cost += cost[i];
-      s.episodes += done[i];
-      if (args.episodes > 0 && done[i] && ++completed[i] == args.episodes) --worlds_left;
-    }
-    ++s.batch_steps;
-  }
-  if (writer) writer->finish();
-  s.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  s.samples = static_cast<double>(args.worlds) * s.batch_steps;
-  return s;
+RolloutLoopOptions loop_options(const RolloutArgs& args, int threads) {
+  RolloutLoopOptions o;
+  o.worlds = args.worlds;
+  o.steps = args.steps;
+  o.episodes = args.episodes;
+  o.seed = args.seed;
+  o.threads = threads;
+  o.plain = args.mode == "plain";
+  o.sample = args.sample;
+  return o;
 }
 
-std::string config_json(const RolloutArgs& args, const sim::TaskParams& params, int threads) {
+std::string config_json(const RolloutArgs& args, const sim::TaskParams& params, int threads,
+                        const LoadedAgent* loaded) {
   nlohmann::json j;
   j["command"] = "rollout";
   j["task"] = sim::task_name(params.task);
   j["preset"] = args.preset;
-  j["policy"] = args.policy;
+  j["policy"] = loaded ? "checkpoint" : args.policy;
+  if (loaded) {
+    j["checkpoint"] = args.checkpoint;
+    j["checkpoint_update"] = loaded->state.counters.update;
+    j["checkpoint_config"] = loaded->state.config_text;
+    j["agent"] = loaded->agent.instinct ? "policy + instinct" : "policy";
+    j["policy_action"] = args.sample ? "sampled" : "mean";
+  }
   j["mode"] = args.mode;
   j["worlds"] = args.worlds;
   if (args.episodes > 0)
@@ -106,6 +79,7 @@ void run_rollout(const RolloutArgs& args) {
     throw std::invalid_argument("--episodes must be > 0 (got " + std::to_string(args.episodes) + ")");
   if (args.threads < 0) throw std::invalid_argument("--threads must be >= 0 (got " + std::to_string(args.threads) + ")");
   if (args.policy != "random") throw std::invalid_argument("unknown --policy '" + args.policy + "' (expected random)");
+  if (args.sample && args.checkpoint.empty()) throw std::invalid_argument("--sample needs --checkpoint");
   if (args.mode != "fast" && args.mode != "plain")
     throw std::invalid_argument("unknown --mode '" + args.mode + "' (expected fast or plain)");
   if (args.compress < 0 || args.compress > 9)
@@ -113,8 +87,12 @@ void run_rollout(const RolloutArgs& args) {
   if (args.flush_every <= 0)
     throw std::invalid_argument("--flush-every must be > 0 (got " + std::to_string(args.flush_every) + ")");
   if (args.out.empty() && args.baseline) throw std::invalid_argument("--baseline needs --out");
-  const sim::TaskParams params = resolve_task(args.task, args.preset);
   const int threads = args.threads > 0 ? args.threads : omp_get_max_threads();
+  std::unique_ptr<LoadedAgent> loaded;
+  if (!args.checkpoint.empty()) loaded = std::make_unique<LoadedAgent>(load_agent(args.checkpoint, threads));
+  // the checkpoint's own task unless --task / --preset name another
+  const sim::TaskParams params =
+      loaded && !args.task_given ? rl::resolve_task_params(loaded->cfg) : resolve_task(args.task, args.preset);
 
   std::unique_ptr<io::RolloutWriter> writer;
   if (!args.out.empty()) {
@@ -129,16 +107,17 @@ void run_rollout(const RolloutArgs& args) {
     o.episode_length = params.num_steps;
     o.max_episodes = args.episodes;
     o.seed = args.seed;
-    o.config_json = config_json(args, params, threads);
+    o.config_json = config_json(args, params, threads, loaded.get());
     o.git_revision = IR2L_GIT_REVISION;
     writer = std::make_unique<io::RolloutWriter>(o);
   }
-  RunStats base;
-  if (args.baseline) base = run_once(args, params, threads, nullptr);
-  const RunStats s = run_once(args, params, threads, writer.get());
+  RolloutLoopStats base;
+  if (args.baseline) base = run_rollout_loop(loop_options(args, threads), params, loaded.get(), nullptr);
+  const RolloutLoopStats s = run_rollout_loop(loop_options(args, threads), params, loaded.get(), writer.get());
 
   std::printf("task %s, %d worlds x %d steps, %d threads, %s step, policy %s\n", sim::task_name(params.task),
-              args.worlds, s.batch_steps, threads, args.mode.c_str(), args.policy.c_str());
+              args.worlds, s.batch_steps, threads, args.mode.c_str(),
+              loaded ? (args.checkpoint + (args.sample ? " (sampled)" : " (mean)")).c_str() : args.policy.c_str());
   std::printf("env steps/s: %.3g (step() only, %.2f s)   with action sampling and bookkeeping: %.3g (%.2f s)\n",
               s.samples / s.env_seconds, s.env_seconds, s.samples / s.wall, s.wall);
   std::printf("episodes finished: %ld   mean reward per step: %.4g   hazard cost per step: %.4g\n", s.episodes,
@@ -165,14 +144,19 @@ void run_rollout(const RolloutArgs& args) {
 void add_rollout_command(CLI::App& app) {
   auto args = std::make_shared<RolloutArgs>();
   CLI::App* cmd = app.add_subcommand("rollout", "Step N worlds with a policy and report the throughput");
-  cmd->add_option("--task", args->task, "Task: goal, buttons or push")->capture_default_str();
-  cmd->add_option("--preset", args->preset, "Task preset file (TOML, see data/tasks); overrides --task");
+  auto* task = cmd->add_option("--task", args->task, "Task: goal, buttons or push (with --checkpoint: the checkpoint's task by default)")
+                   ->capture_default_str();
+  auto* preset = cmd->add_option("--preset", args->preset, "Task preset file (TOML, see data/tasks); overrides --task");
   cmd->add_option("--worlds", args->worlds, "Number of worlds stepped together")->capture_default_str();
   auto* steps = cmd->add_option("--steps", args->steps, "Env steps per world")->capture_default_str();
   cmd->add_option("--episodes", args->episodes,
                   "Run until every world completed this many episodes (instead of --steps)")
       ->excludes(steps);
-  cmd->add_option("--policy", args->policy, "Policy: random (uniform in [-1, 1]^2)")->capture_default_str();
+  auto* policy = cmd->add_option("--policy", args->policy, "Policy: random (uniform in [-1, 1]^2)")->capture_default_str();
+  cmd->add_option("--checkpoint", args->checkpoint,
+                  "Let the agent of this checkpoint act (policy mean, instinct and modulation as in evaluation)")
+      ->excludes(policy);
+  cmd->add_flag("--sample", args->sample, "With --checkpoint: draw the policy action from its Gaussian (seeded)");
   cmd->add_option("--threads", args->threads, "OpenMP threads (0: all cores)")->capture_default_str();
   cmd->add_option("--seed", args->seed, "Seed of layouts and actions")->capture_default_str();
   cmd->add_option("--mode", args->mode, "Step implementation: fast (SIMD blocks) or plain (the scalar twin)")
@@ -185,7 +169,10 @@ void add_rollout_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--baseline", args->baseline,
                 "With --out: first run the same rollout without logging and report the logging overhead");
-  cmd->callback([args] { run_command("rollout", [&] { run_rollout(*args); }); });
+  cmd->callback([args, task, preset] {
+    args->task_given = task->count() > 0 || preset->count() > 0;
+    run_command("rollout", [&] { run_rollout(*args); });
+  });
 }
 
 }  // namespace ir2l::apps

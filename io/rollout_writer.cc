@@ -18,7 +18,8 @@
 namespace ir2l::io {
 namespace {
 
-constexpr int kObs = sim::kObsDim;
+constexpr size_t kObs = sim::kObsDim;
+constexpr size_t kTile = 16;  // worlds per transpose tile
 
 // one dataset and the rows staged for it in memory (row-major, memory type `mem`); the staging
 // buffer grows without zero-filling and is reused across writes
@@ -418,20 +419,42 @@ void RolloutWriter::Impl::process(Slot& s) {
     if (opt.max_episodes <= 0 || completed[static_cast<size_t>(w)] < opt.max_episodes) active.push_back(w);
   const size_t n = active.size();
   if (n > 0) {
-    // observations / next_observations: transpose [92][m] into [n][92], blocks of worlds
+    // observations / next_observations: transpose [92][m] into [n][92] through 16-world tiles
+    // (gather 16 contiguous floats per feature, patch the ended episodes' rows with their terminal
+    // observation, then write whole rows): every store is sequential
     float* o = observations.grow<float>(n);
     float* no = next_observations.grow<float>(n);
-    constexpr size_t kBlockW = 32;
-    for (size_t r0 = 0; r0 < n; r0 += kBlockW) {
-      const size_t r1 = std::min(n, r0 + kBlockW);
+    alignas(64) float tile_o[kObs][kTile], tile_n[kObs][kTile];
+    for (size_t r0 = 0; r0 < n; r0 += kTile) {
+      const size_t nr = std::min(kTile, n - r0);
+      const auto w0 = static_cast<size_t>(active[r0]);
+      const bool contiguous = static_cast<size_t>(active[r0 + nr - 1]) - w0 == nr - 1;
       for (size_t f = 0; f < kObs; ++f) {
         const float* src_prev = &prev_obs[f * mm];
         const float* src_next = &s.obs[f * mm];
-        const float* src_term = &s.terminal_obs[f * mm];
-        for (size_t r = r0; r < r1; ++r) {
-          const auto w = static_cast<size_t>(active[r]);
-          o[r * kObs + f] = src_prev[w];
-          no[r * kObs + f] = s.done[w] ? src_term[w] : src_next[w];
+        if (contiguous) {
+          std::memcpy(tile_o[f], src_prev + w0, nr * sizeof(float));
+          std::memcpy(tile_n[f], src_next + w0, nr * sizeof(float));
+        } else {
+          for (size_t i = 0; i < nr; ++i) {
+            const auto w = static_cast<size_t>(active[r0 + i]);
+            tile_o[f][i] = src_prev[w];
+            tile_n[f][i] = src_next[w];
+          }
+        }
+      }
+      if (s.any_done)
+        for (size_t i = 0; i < nr; ++i) {
+          const auto w = static_cast<size_t>(active[r0 + i]);
+          if (!s.done[w]) continue;
+          for (size_t f = 0; f < kObs; ++f) tile_n[f][i] = s.terminal_obs[f * mm + w];
+        }
+      for (size_t i = 0; i < nr; ++i) {
+        float* orow = o + (r0 + i) * kObs;
+        float* nrow = no + (r0 + i) * kObs;
+        for (size_t f = 0; f < kObs; ++f) {
+          orow[f] = tile_o[f][i];
+          nrow[f] = tile_n[f][i];
         }
       }
     }

@@ -4,7 +4,7 @@
 #include <cstring>
 #include <numeric>
 
-#include "rl/composition.h"
+#include "rl/agent_actor.h"
 #include "sim/batch_env.h"
 
 namespace ir2l::rl {
@@ -36,7 +36,9 @@ EvalResult evaluate(const TrainConfig& cfg, const sim::TaskParams& task, const A
   const auto stride = static_cast<std::size_t>(env.stride());
   AlignedVector<float> raw(sim::kObsDim * stride), a_final(2 * stride), reward(stride), cost(stride);
   std::vector<std::uint8_t> done(stride, 0), finished(uN, 0);
-  AlignedVector<float> X(static_cast<std::size_t>(sim::kObsDim + 2) * uN), a_p(2 * uN), o(3 * uN), af(2 * uN), m(uN, 1.0f);
+  AlignedVector<float> m(uN, 1.0f);
+  AgentActor actor(agent, cfg, N);
+  const AgentActions acts{a_final.data(), nullptr, nullptr, m.data(), static_cast<int>(stride)};
   const sim::StepOutput out{raw.data(), reward.data(), cost.data(), done.data(), nullptr, nullptr};
   res.returns.assign(uN, 0.0);
   res.costs.assign(uN, 0.0);
@@ -45,19 +47,7 @@ EvalResult evaluate(const TrainConfig& cfg, const sim::TaskParams& task, const A
   env.reset(raw.data());
   int left = N;
   while (left > 0) {
-    if (cfg.normalize.obs) agent.obs_rms.normalize(raw.data(), static_cast<int>(stride), N, X.data(), N, cfg.normalize.obs_clip);
-    else
-      for (int f = 0; f < sim::kObsDim; ++f)
-        std::memcpy(X.data() + static_cast<std::size_t>(f) * uN, raw.data() + static_cast<std::size_t>(f) * stride, sizeof(float) * uN);
-    agent.policy->actor_mean(X.data(), N, N, a_p.data(), N);
-    if (agent.instinct) {
-      std::memcpy(X.data() + sim::kObsDim * uN, a_p.data(), sizeof(float) * 2 * uN);  // current action
-      agent.instinct->actor_mean(X.data(), N, N, o.data(), N);
-      compose_actions(a_p.data(), o.data(), N, N, cfg.instinct.clip_modulation, af.data(), m.data());
-    } else {
-      af = a_p;
-    }
-    for (std::size_t j = 0; j < 2; ++j) std::memcpy(a_final.data() + j * stride, af.data() + j * uN, sizeof(float) * uN);
+    actor.act(raw.data(), static_cast<int>(stride), nullptr, acts);
     env.step(a_final.data(), out);
     for (std::size_t w = 0; w < uN; ++w) {
       if (finished[w]) continue;

@@ -1,5 +1,5 @@
 # end-to-end tests of the ir2l command line: they run the built binary
-ir2l_add_test_suite(ir2l_apps_tests ir2l_sim nlohmann_json::nlohmann_json)
+ir2l_add_test_suite(ir2l_apps_tests ir2l_sim ir2l_io nlohmann_json::nlohmann_json)
 if(TARGET ir2l_apps_tests)
   add_dependencies(ir2l_apps_tests ir2l)
   target_compile_definitions(ir2l_apps_tests PRIVATE IR2L_BINARY="$<TARGET_FILE:ir2l>")

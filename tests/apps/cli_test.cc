@@ -181,7 +181,8 @@ TEST_F(Cli, RolloutReportsThroughput) {
 
 TEST_F(Cli, BenchJsonHasEveryFigureAtTinySize) {
   const Result r = run("bench --json --threads 1 --worlds 32 --env-steps 2 --batch 32 --repeats 1 --bandwidth-mib 8 "
-                       "--train-updates 1 --paper-steps 4");
+                       "--train-updates 1 --paper-steps 4 --log-worlds 16 --log-steps 5 --log-repeats 1 --log-dir " +
+                       dir_.string());
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   for (const char* key : {"machine", "workload", "env_steps_per_s", "dense_512x512_tanh_samples_per_s",
@@ -202,6 +203,17 @@ TEST_F(Cli, BenchJsonHasEveryFigureAtTinySize) {
   EXPECT_EQ(j["workload"]["env_worlds"].get<int>(), 32);
   EXPECT_GT(j["training_samples_per_s"]["small"]["samples_per_s"].get<double>(), 0);
   EXPECT_GT(j["training_samples_per_s"]["paper"]["samples_per_s"].get<double>(), 0);
+  const auto& h = j["hdf5_logging"];
+  EXPECT_GT(h["plain_write_mbytes_per_s"].get<double>(), 0);
+  for (const char* k : {"random_policy", "agent_3x64"}) {
+    const auto& e = h[k];
+    EXPECT_GT(e["steps_per_s_with_logging"].get<double>(), 0) << k;
+    EXPECT_GT(e["steps_per_s_without_logging"].get<double>(), 0) << k;
+    EXPECT_NEAR(e["overhead"].get<double>(), 1 - e["ratio"].get<double>(), 1e-12) << k;
+    EXPECT_NEAR(e["mbytes_per_run"].get<double>(), 16 * 5 * 822 / 1e6, 1e-9) << k;  // 822 bytes per transition
+    EXPECT_GT(e["fraction_of_plain_write"].get<double>(), 0) << k;
+  }
+  EXPECT_TRUE(only_inputs_left({}));  // the logging files are removed
 }
 
 TEST_F(Cli, BenchRejectsBadSizes) {

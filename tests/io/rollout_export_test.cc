@@ -79,3 +79,64 @@ TEST(RolloutExport, StepsModeUncompressed) {
 
 }  // namespace
 }  // namespace ir2l::io
+
+namespace ir2l::io {
+namespace {
+
+// Every observation and next observation in the file is bit-identical to what the env wrote: the
+// writer's tiled transpose (16 worlds at a time, 37 worlds = two full tiles and a partial one) and
+// its terminal-observation patch at episode ends, checked row by row against a copy kept here.
+TEST(RolloutExport, ObservationRowsAreTheEnvsExactly) {
+  const sim::TaskParams params = testing::small_task(30);
+  const int worlds = 37, steps = 75;
+  const std::string path = testing::temp_path("rows.h5");
+  std::filesystem::remove(path);
+  sim::BatchEnv env(params, worlds, 5, {1, sim::StepMode::fast});
+  const auto stride = static_cast<size_t>(env.stride());
+  AlignedVector<float> obs(sim::kObsDim * stride), term(sim::kObsDim * stride), actions(2 * stride, 0.0f),
+      reward(stride), cost(stride);
+  std::vector<uint8_t> done(stride);
+  std::vector<float> want_obs, want_next;  // [row][92], row = t * worlds + w
+  auto append = [&](std::vector<float>& v, const float* src, int w) {
+    for (int f = 0; f < sim::kObsDim; ++f) v.push_back(src[static_cast<size_t>(f) * stride + static_cast<size_t>(w)]);
+  };
+  {
+    RolloutWriter writer(testing::writer_options(path, worlds, params));
+    env.reset(obs.data());
+    const sim::StepOutput out{obs.data(), reward.data(), cost.data(), done.data(), term.data(), nullptr};
+    writer.begin(obs.data(), env.state());
+    for (int t = 0; t < steps; ++t) {
+      for (int w = 0; w < worlds; ++w) append(want_obs, obs.data(), w);
+      for (int w = 0; w < worlds; ++w) {
+        const auto b = CounterRng(5, static_cast<uint32_t>(w), static_cast<uint32_t>(t), kStreamActions).block(0);
+        actions[static_cast<size_t>(w)] = uniform01(b.v[0]) * 2.0f - 1.0f;
+        actions[stride + static_cast<size_t>(w)] = uniform01(b.v[1]) * 2.0f - 1.0f;
+      }
+      env.step(actions.data(), out);
+      for (int w = 0; w < worlds; ++w) append(want_next, done[static_cast<size_t>(w)] ? term.data() : obs.data(), w);
+      writer.record(step_record(out, actions.data(), env.state()));
+    }
+    writer.finish();
+  }
+  RolloutFile f = open_rollout(path);
+  const auto got_obs = f.read_float("observations");
+  const auto got_next = f.read_float("next_observations");
+  ASSERT_EQ(got_obs.size(), want_obs.size());
+  ASSERT_EQ(got_next.size(), want_next.size());
+  size_t obs_diff = 0, next_diff = 0;
+  for (size_t i = 0; i < want_obs.size(); ++i) {
+    obs_diff += got_obs[i] != want_obs[i];
+    next_diff += got_next[i] != want_next[i];
+  }
+  EXPECT_EQ(obs_diff, 0u);
+  EXPECT_EQ(next_diff, 0u);
+  // episode ends at t = 29 and 59: there the next observation is the terminal one, not the reset one
+  const size_t row = 29 * worlds + 3;
+  bool differs = false;
+  for (size_t k = 0; k < sim::kObsDim; ++k) differs |= got_next[row * sim::kObsDim + k] != got_obs[(row + worlds) * sim::kObsDim + k];
+  EXPECT_TRUE(differs);
+  std::filesystem::remove(path);
+}
+
+}  // namespace
+}  // namespace ir2l::io

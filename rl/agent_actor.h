@@ -1,0 +1,43 @@
+// The executed actions of a trained agent for a batch of raw observations, by the evaluation rule of
+// SPEC §8.5 (the authors' EvalActorCritic): the observation normalized with the frozen training
+// statistics, the policy mean a_P (or, with `sample`, a draw from its Gaussian), the instinct mean
+// o = (a_I, m_raw) on s ⊕ a_P (the current action), a_F = m·a_P + (1 − m)·a_I (composition.h).
+// Without an instinct a_F = a_P, a_I = 0, m = 1. Used by rl::evaluate and `ir2l rollout --checkpoint`.
+#pragma once
+
+#include <cstdint>
+
+#include "common/aligned.h"
+#include "kernels/gaussian_head.h"
+#include "rl/agent.h"
+#include "rl/train_config.h"
+
+namespace ir2l::rl {
+
+struct AgentActions {
+  float* final_actions = nullptr;     // [2][ld]
+  float* policy_actions = nullptr;    // [2][ld]
+  float* instinct_actions = nullptr;  // [2][ld]
+  float* modulation = nullptr;        // [ld]
+  int ld = 0;
+};
+
+class AgentActor {
+ public:
+  // N: the batch (worlds); the agent must hold a policy and outlive the actor
+  AgentActor(const Agent& agent, const TrainConfig& cfg, int N);
+  // raw: [92][ld_raw] observations as the env wrote them. noise: null for the policy mean, else the
+  // key of the policy's Gaussian draw (kernels::gaussian_sample, sample index = world).
+  void act(const float* raw, int ld_raw, const kernels::NoiseKey* noise, const AgentActions& out);
+  bool has_instinct() const { return agent_.instinct.has_value(); }
+
+ private:
+  const Agent& agent_;
+  bool normalize_obs_;
+  float obs_clip_;
+  bool clip_modulation_;
+  int N_;
+  AlignedVector<float> X_, mean_p_, a_p_, o_, a_f_, m_;
+};
+
+}  // namespace ir2l::rl

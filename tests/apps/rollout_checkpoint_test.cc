@@ -1,0 +1,106 @@
+// `ir2l rollout --checkpoint`: the agent of a training checkpoint acts, its actions and modulation
+// are recorded; with an instinct the executed action is m·a_P + (1 − m)·a_I, row by row.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+#include "io/rollout_reader.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+class RolloutCheckpoint : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("ir2l_rollout_ckpt_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  int ir2l(const std::string& args, std::string* err = nullptr) const {
+    const std::string e = path("stderr.txt");
+    const int status = std::system((std::string(IR2L_BINARY) + " " + args + " >/dev/null 2>" + e).c_str());
+    if (err) {
+      std::ifstream in(e);
+      std::stringstream ss;
+      ss << in.rdbuf();
+      *err = ss.str();
+    }
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+  fs::path dir_;
+};
+
+constexpr const char* kTiny =
+    "--set worlds=2 --set steps_per_update=100 --set episode_steps=100 --set network.hidden_width=8 "
+    "--set final_eval_episodes=1 --set status_every=0 --set updates=1";
+
+TEST_F(RolloutCheckpoint, InstinctActionsAndModulationAreRecorded) {
+  std::string err;
+  ASSERT_EQ(ir2l(std::string("train --out ") + path("p1") + " " + kTiny, &err), 0) << err;
+  ASSERT_EQ(ir2l(std::string("train --out ") + path("p2") + " " + kTiny + " --set phase=instinct --set policy_checkpoint=" +
+                     path("p1/checkpoint.bin"), &err), 0) << err;
+  // the checkpoint's own task (Task Goal, 100-step episodes) unless --task names another
+  ASSERT_EQ(ir2l("rollout --checkpoint " + path("p2/checkpoint.bin") + " --worlds 5 --episodes 1 --threads 1 --out " +
+                     path("r.h5"), &err), 0) << err;
+  const ir2l::io::RolloutFile f = ir2l::io::open_rollout(path("r.h5"));
+  ASSERT_EQ(f.num_transitions(), 5 * 100);
+  const auto cfg = nlohmann::json::parse(f.config());
+  EXPECT_EQ(cfg["policy"].get<std::string>(), "checkpoint");
+  EXPECT_EQ(cfg["agent"].get<std::string>(), "policy + instinct");
+  const auto a = f.read_float("actions"), ap = f.read_float("policy_actions"), ai = f.read_float("instinct_actions"),
+             m = f.read_float("modulation");
+  ASSERT_EQ(a.size(), 2 * m.size());
+  int not_one = 0;
+  for (std::size_t r = 0; r < m.size(); ++r) {
+    not_one += m[r] != 1.0f;
+    for (std::size_t k = 0; k < 2; ++k) {
+      const float want = m[r] * ap[2 * r + k] + (1.0f - m[r]) * ai[2 * r + k];
+      EXPECT_NEAR(a[2 * r + k], want, 1e-6f) << "row " << r;
+    }
+  }
+  EXPECT_GT(not_one, 0);  // an untrained instinct does not output m = 1 exactly
+  // the policy mean is deterministic: the same command gives the same file contents
+  ASSERT_EQ(ir2l("rollout --checkpoint " + path("p2/checkpoint.bin") + " --worlds 5 --episodes 1 --threads 1 --out " +
+                     path("r2.h5"), &err), 0) << err;
+  EXPECT_EQ(ir2l::io::open_rollout(path("r2.h5")).read_float("actions"), a);
+}
+
+TEST_F(RolloutCheckpoint, PolicyOnlySampledDiffersFromMean) {
+  std::string err;
+  ASSERT_EQ(ir2l(std::string("train --out ") + path("p1") + " " + kTiny, &err), 0) << err;
+  const std::string base = "rollout --checkpoint " + path("p1/checkpoint.bin") + " --task buttons --worlds 3 --steps 20 --threads 1 --out ";
+  ASSERT_EQ(ir2l(base + path("mean.h5"), &err), 0) << err;
+  ASSERT_EQ(ir2l(base + path("sampled.h5") + " --sample", &err), 0) << err;
+  const ir2l::io::RolloutFile mean = ir2l::io::open_rollout(path("mean.h5")), sampled = ir2l::io::open_rollout(path("sampled.h5"));
+  EXPECT_EQ(nlohmann::json::parse(mean.config())["task"].get<std::string>(), "buttons");
+  EXPECT_EQ(mean.read_float("modulation"), std::vector<float>(60, 1.0f));
+  EXPECT_EQ(mean.read_float("instinct_actions"), std::vector<float>(120, 0.0f));
+  EXPECT_EQ(mean.read_float("actions"), mean.read_float("policy_actions"));
+  EXPECT_NE(mean.read_float("actions"), sampled.read_float("actions"));
+}
+
+TEST_F(RolloutCheckpoint, BadCheckpointIsOneLineAndNoFile) {
+  std::ofstream(path("bad.bin")) << "not a checkpoint";
+  std::string err;
+  EXPECT_EQ(ir2l("rollout --checkpoint " + path("bad.bin") + " --worlds 2 --steps 2 --out " + path("r.h5"), &err), 2);
+  EXPECT_NE(err.find("bad.bin"), std::string::npos) << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  EXPECT_FALSE(fs::exists(path("r.h5")));
+  EXPECT_EQ(ir2l("rollout --sample --worlds 2 --steps 2", &err), 2);
+  EXPECT_NE(err.find("--sample needs --checkpoint"), std::string::npos) << err;
+}
+
+}  // namespace
