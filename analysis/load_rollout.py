@@ -1,5 +1,6 @@
 #!/usr/bin/python3
-"""Loads an `ir2l rollout --out` file (docs/HDF5.md) as a DSRL-style dict of numpy arrays.
+"""Loads an `ir2l rollout --out` file (docs/HDF5.md) as a DSRL-style dict of numpy arrays (with
+`scene` where the file has one: the rollouts `ir2l train --record-every` and `ir2l pipeline` record).
 
     /usr/bin/python3 analysis/load_rollout.py rollout.h5
 
@@ -26,6 +27,11 @@ def load_rollout(path):
         e = int(f.attrs["committed_episodes"])
         data = {k: f[k][:n] for k in f if isinstance(f[k], h5py.Dataset)}
         data["episodes"] = {k: f["episodes"][k][:e] for k in f["episodes"]}
+        if "scene" in f:  # files recorded by ir2l train / pipeline: box, goal, hazards, buttons
+            g = f["scene"]
+            data["scene"] = {k: g[k][:n] for k in g if isinstance(g[k], h5py.Dataset)}
+            data["scene"]["episodes"] = {k: g["episodes"][k][:] for k in g["episodes"]}
+            data["scene"]["attrs"] = dict(g.attrs)
         data["attrs"] = {
             "config": json.loads(f.attrs["config"]),
             "observation_layout": json.loads(f.attrs["observation_layout"]),

@@ -1,24 +1,66 @@
-// ir2l pipeline: the whole experiment of a preset (rl/pipeline.h); writes DIR/summary.json.
+// ir2l pipeline: the whole experiment of a preset (rl/pipeline.h); writes DIR/summary.json, each
+// run's metrics.h5 (apps/run_recorder.h), one evaluation episode of each target's first IR2L seed
+// (eval_episode.h5, Figure 8) and the figures in DIR/plots/ (apps/pipeline_plots.h).
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
 #include <memory>
 
 #include "apps/commands.h"
+#include "apps/pipeline_plots.h"
+#include "apps/run_recorder.h"
 #include "rl/pipeline.h"
 
 namespace ir2l::apps {
+namespace {
+
+struct PipelineArgs {
+  rl::PipelineOptions opt;
+  int record_every = 0, record_worlds = 0;
+  bool plots = true;
+};
+
+void run(PipelineArgs& a) {
+  if (a.record_every < 0)
+    throw std::invalid_argument("--record-every must be >= 0 (got " + std::to_string(a.record_every) + ")");
+  if (a.record_worlds < 0)
+    throw std::invalid_argument("--record-worlds must be >= 0 (got " + std::to_string(a.record_worlds) + ")");
+  a.opt.git_revision = IR2L_GIT_REVISION;
+  const RecordOptions rec{a.record_every, a.record_worlds, IR2L_GIT_REVISION};
+  a.opt.observer_factory = [rec](const std::string&) { return std::make_unique<RunRecorder>(rec); };
+  const std::vector<rl::PipelineRun> runs = rl::run_pipeline(a.opt);
+  // Figure 8: the first IR2L seed of each target (after training: no run's result depends on it)
+  std::vector<std::string> targets;
+  for (const rl::PipelineRun& r : runs) {
+    if (r.method != "ir2l" || std::find(targets.begin(), targets.end(), r.target) != targets.end()) continue;
+    targets.push_back(r.target);
+    const std::string path = (std::filesystem::path(r.dir) / "eval_episode.h5").string();
+    if (std::filesystem::exists(path)) continue;  // deterministic: a resumed pipeline keeps it
+    record_eval_episode(r.dir, path, IR2L_GIT_REVISION);
+    std::printf("[%s] evaluation episode recorded: %s\n", r.name.c_str(), path.c_str());
+  }
+  if (a.plots) write_pipeline_plots(a.opt.out_dir);
+}
+
+}  // namespace
 
 void add_pipeline_command(CLI::App& app) {
-  auto opt = std::make_shared<rl::PipelineOptions>();
+  auto args = std::make_shared<PipelineArgs>();
+  rl::PipelineOptions* opt = &args->opt;
   CLI::App* cmd = app.add_subcommand(
       "pipeline", "Run the whole experiment of a preset: Phase 1, Phase 2, the pre-trained baseline's pretraining, "
-                  "then IR2L, random and pre-trained transfer to Buttons and Push; writes DIR/summary.json");
+                  "then IR2L, random and pre-trained transfer to Buttons and Push; writes DIR/summary.json and "
+                  "DIR/plots/");
   cmd->add_option("--preset", opt->preset, "Preset name (data/experiments/NAME.toml: paper, small, tiny) or file")->required();
   cmd->add_option("--out", opt->out_dir, "Output folder (one run folder per stage, method, target and seed)")->required();
   cmd->add_flag("--overwrite", opt->overwrite, "Replace an existing pipeline folder");
   cmd->add_flag("--resume", opt->resume, "Continue an interrupted pipeline: finished runs are reused, others resumed");
-  cmd->callback([opt] {
-    opt->git_revision = IR2L_GIT_REVISION;
-    run_command("pipeline", [&] { rl::run_pipeline(*opt); });
-  });
+  cmd->add_option("--record-every", args->record_every,
+                  "Record the training rollout of updates 1, K+1, ... of every run (rollouts/update_NNNN.h5; 0: none)")
+      ->capture_default_str();
+  cmd->add_option("--record-worlds", args->record_worlds, "Worlds recorded per rollout (0: all)")->capture_default_str();
+  cmd->add_flag("!--no-plots", args->plots, "Do not draw DIR/plots/*.png at the end");
+  cmd->callback([args] { run_command("pipeline", [&] { run(*args); }); });
 }
 
 }  // namespace ir2l::apps

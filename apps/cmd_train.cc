@@ -1,9 +1,11 @@
-// ir2l train: one training phase from a config file plus --set overrides (rl/trainer.h).
+// ir2l train: one training phase from a config file plus --set overrides (rl/trainer.h); records
+// metrics.h5 and, with --record-every, rollout files beside progress.csv (apps/run_recorder.h).
 #include <fstream>
 #include <memory>
 #include <sstream>
 
 #include "apps/commands.h"
+#include "apps/run_recorder.h"
 #include "rl/trainer.h"
 
 namespace ir2l::apps {
@@ -13,6 +15,7 @@ struct TrainArgs {
   std::string config, out;
   std::vector<std::string> sets;
   bool resume = false, overwrite = false;
+  int record_every = 0, record_worlds = 0;
 };
 
 std::string read_file(const std::string& path) {
@@ -28,7 +31,14 @@ void run_train(const TrainArgs& args) {
   rl::TrainConfig cfg;
   if (!args.config.empty()) rl::apply_toml(cfg, read_file(args.config), args.config);
   for (const auto& s : args.sets) rl::apply_setting(cfg, s);
+  if (args.record_every < 0)
+    throw std::invalid_argument("--record-every must be >= 0 (got " + std::to_string(args.record_every) + ")");
+  if (args.record_worlds < 0 || args.record_worlds > cfg.worlds)
+    throw std::invalid_argument("--record-worlds must be in [0, worlds = " + std::to_string(cfg.worlds) + "] (got " +
+                                std::to_string(args.record_worlds) + ")");
+  RunRecorder recorder({args.record_every, args.record_worlds, IR2L_GIT_REVISION});
   rl::TrainOptions opt;
+  opt.observer = &recorder;
   opt.out_dir = args.out;
   opt.resume = args.resume;
   opt.overwrite = args.overwrite;
@@ -46,9 +56,13 @@ void add_train_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("train", "Train one phase (policy or instinct) from a config; writes a run folder");
   cmd->add_option("--config", args->config, "Training config (TOML; see docs/TRAINING.md and data/experiments)");
   cmd->add_option("--set", args->sets, "Override one config key: key=value (repeatable)");
-  cmd->add_option("--out", args->out, "Run folder (config.toml, progress.csv, checkpoint.bin, final_eval.json)")->required();
+  cmd->add_option("--out", args->out, "Run folder (config.toml, progress.csv, metrics.h5, checkpoint.bin, final_eval.json)")->required();
   cmd->add_flag("--resume", args->resume, "Continue the run in --out from its checkpoint (bit-identical results)");
   cmd->add_flag("--overwrite", args->overwrite, "Replace an existing run folder");
+  cmd->add_option("--record-every", args->record_every,
+                  "Record the training rollout of updates 1, K+1, 2K+1, ... to rollouts/update_NNNN.h5 (0: none)")
+      ->capture_default_str();
+  cmd->add_option("--record-worlds", args->record_worlds, "Worlds recorded per rollout (0: all)")->capture_default_str();
   cmd->footer("Config keys (key = default):\n" + rl::describe_keys());
   cmd->callback([args] { run_command("train", [&] { run_train(*args); }); });
 }

@@ -57,7 +57,7 @@ void run_job_pool(std::vector<PoolJob>& jobs, int workers, const std::string& wh
 }
 
 bool train_or_resume(const TrainConfig& cfg, const std::string& dir, const std::string& label,
-                     const std::string& git_revision) {
+                     const std::string& git_revision, TrainObserver* observer) {
   namespace fs = std::filesystem;
   const fs::path d(dir);
   if (fs::exists(d / "final_eval.json")) return true;
@@ -67,6 +67,7 @@ bool train_or_resume(const TrainConfig& cfg, const std::string& dir, const std::
   o.label = label;
   o.resume = fs::exists(d / "checkpoint.bin");
   o.overwrite = !o.resume;
+  o.observer = observer;
   train(cfg, o);
   return false;
 }

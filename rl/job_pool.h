@@ -23,7 +23,8 @@ void run_job_pool(std::vector<PoolJob>& jobs, int workers, const std::string& wh
 
 // A run folder is reused when finished (final_eval.json), resumed from its checkpoint when
 // interrupted, else trained fresh. Returns true when it was reused.
+class TrainObserver;
 bool train_or_resume(const TrainConfig& cfg, const std::string& dir, const std::string& label,
-                     const std::string& git_revision);
+                     const std::string& git_revision, TrainObserver* observer = nullptr);
 
 }  // namespace ir2l::rl

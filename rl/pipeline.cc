@@ -119,11 +119,14 @@ class Preset {
   toml::table t_;
 };
 
-void run_jobs(std::vector<Job>& jobs, int workers, const std::string& git) {
+void run_jobs(std::vector<Job>& jobs, int workers, const PipelineOptions& opt) {
   std::vector<PoolJob> pool;
   for (Job& j : jobs)
-    pool.push_back({j.name, j.deps, [&j, &git] {
-                      if (train_or_resume(j.cfg, j.dir, j.name, git))
+    pool.push_back({j.name, j.deps, [&j, &opt] {
+                      std::unique_ptr<TrainObserver> observer;
+                      if (opt.observer_factory && !fs::exists(fs::path(j.dir) / "final_eval.json"))
+                        observer = opt.observer_factory(j.dir);
+                      if (train_or_resume(j.cfg, j.dir, j.name, opt.git_revision, observer.get()))
                         std::printf("[%s] reusing the finished run in %s\n", j.name.c_str(), j.dir.c_str());
                       j.final_eval = nlohmann::json::parse(read_all((fs::path(j.dir) / "final_eval.json").string()));
                     },
@@ -152,7 +155,7 @@ std::string find_preset(const std::string& name) {
   throw ConfigError("unknown preset '" + name + "' (no data/experiments/" + name + ".toml)");
 }
 
-void run_pipeline(const PipelineOptions& opt) {
+std::vector<PipelineRun> run_pipeline(const PipelineOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::string preset_path = find_preset(opt.preset);
   const Preset preset(preset_path);
@@ -247,7 +250,7 @@ void run_pipeline(const PipelineOptions& opt) {
   std::printf("pipeline %s: %zu runs, %d parallel jobs, out %s\n", preset_path.c_str(), jobs.size(), preset.jobs,
               opt.out_dir.c_str());
   std::fflush(stdout);
-  run_jobs(jobs, preset.jobs, opt.git_revision);
+  run_jobs(jobs, preset.jobs, opt);
 
   // summary.json
   nlohmann::json summary;
@@ -299,6 +302,9 @@ void run_pipeline(const PipelineOptions& opt) {
   f.stream() << summary.dump(2) << "\n";
   f.commit();
   std::printf("pipeline done in %.0f s: %s\n", summary["wall_s"].get<double>(), (out / "summary.json").string().c_str());
+  std::vector<PipelineRun> runs;
+  for (const Job& j : jobs) runs.push_back({j.name, j.dir, j.method, j.target, j.seed});
+  return runs;
 }
 
 }  // namespace ir2l::rl

@@ -11,7 +11,13 @@
 // wall time).
 #pragma once
 
+#include <cstdint>
+#include <functional>
+#include <memory>
 #include <string>
+#include <vector>
+
+#include "rl/trainer.h"
 
 namespace ir2l::rl {
 
@@ -21,11 +27,21 @@ struct PipelineOptions {
   bool overwrite = false;
   bool resume = false;
   std::string git_revision = "unknown";
+  // optional: an observer for each run that trains (metrics.h5 ...), made in the run's worker
+  // thread with the run folder; reused finished runs get none
+  std::function<std::unique_ptr<TrainObserver>(const std::string& run_dir)> observer_factory;
+};
+
+// one run of the pipeline: a stage (method and target empty) or a transfer run
+struct PipelineRun {
+  std::string name, dir, method, target;
+  std::uint64_t seed = 0;
 };
 
 // the file a preset name refers to (searched in ./data/experiments and the source tree)
 std::string find_preset(const std::string& name);
 
-void run_pipeline(const PipelineOptions& opt);
+// runs (or reuses) every run and writes DIR/summary.json; returns the runs
+std::vector<PipelineRun> run_pipeline(const PipelineOptions& opt);
 
 }  // namespace ir2l::rl

@@ -61,7 +61,7 @@ void act(const ActorCritic& net, const float* mean, int N, bool deterministic, s
 }  // namespace
 
 RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task, Agent& agent, int update,
-                             RolloutBuffer& buf) {
+                             RolloutBuffer& buf, RolloutObserver* observer) {
   const int N = cfg.worlds, T = cfg.steps_per_update;
   const bool train_instinct = cfg.trains_instinct();
   const bool with_instinct = agent.instinct.has_value();
@@ -84,7 +84,9 @@ RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task
   AlignedVector<float> mean_p(2 * uN), a_p(2 * uN), a_prev(2 * uN, 0.0f), x_i, mean_i(3 * uN), o(3 * uN), m(uN, 1.0f);
   AlignedVector<float> r_norm(uN), af(2 * uN);
   if (with_instinct && !train_instinct) x_i.assign(static_cast<std::size_t>(sim::kObsDim + 2) * uN, 0.0f);
-  const sim::StepOutput out{raw.data(), reward.data(), cost.data(), done.data(), nullptr, nullptr};
+  AlignedVector<float> terminal(observer ? sim::kObsDim * stride : 0);  // observed runs only
+  const sim::StepOutput out{raw.data(), reward.data(), cost.data(), done.data(), observer ? terminal.data() : nullptr,
+                            nullptr};
   const std::uint64_t noise = derive_seed(cfg.seed, SeedPurpose::noise, static_cast<std::uint64_t>(update));
   const bool policy_det = train_instinct && cfg.instinct.deterministic_policy;
   const bool instinct_det = !train_instinct && cfg.instinct.deterministic_instinct;
@@ -106,6 +108,7 @@ RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task
   kernels::PackedJob jobs[4];
 
   env.reset(raw.data());
+  if (observer) observer->begin(env, raw.data());
   for (int t = 0; t < T; ++t) {
     const std::size_t col = static_cast<std::size_t>(t) * uN;
     float* X = buf.inputs.data() + col;
@@ -165,6 +168,9 @@ RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task
     a_prev = a_p;
 
     env.step(a_final.data(), out);
+    if (observer)
+      observer->step({t, &env, &out, a_final.data(), a_p.data(), with_instinct ? o.data() : nullptr,
+                      with_instinct ? m.data() : nullptr});
 
     // rewards: r~ from the return statistics, then r* or r_I
     if (cfg.normalize.reward) ret_norm.step(reward.data(), done.data(), r_norm.data());
@@ -194,6 +200,7 @@ RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task
     }
   }
   agent.ret_rms = ret_norm.stats();
+  if (observer) observer->end();
 
   // bootstrap input and value V(s_T) (statistics not updated: the next update starts fresh episodes)
   const std::size_t colT = static_cast<std::size_t>(T) * uN;

@@ -11,6 +11,7 @@
 
 #include "common/aligned.h"
 #include "rl/agent.h"
+#include "rl/rollout_observer.h"
 #include "rl/train_config.h"
 #include "sim/task_params.h"
 
@@ -45,7 +46,8 @@ struct RolloutStats {
 // the trained network of a config (the policy, or the instinct in Phase 2)
 inline ActorCritic& trained_net(Agent& a, const TrainConfig& c) { return c.trains_instinct() ? *a.instinct : *a.policy; }
 
+// observer (optional): sees every env step (recording); the results do not depend on it
 RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task, Agent& agent, int update,
-                             RolloutBuffer& buf);
+                             RolloutBuffer& buf, RolloutObserver* observer = nullptr);
 
 }  // namespace ir2l::rl

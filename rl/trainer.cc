@@ -76,11 +76,11 @@ struct UpdateRecord {
 };
 
 UpdateRecord run_update(const TrainConfig& cfg, const sim::TaskParams& task, Agent& agent, RunState& state,
-                        RolloutBuffer& buf, PpoUpdater& ppo) {
+                        RolloutBuffer& buf, PpoUpdater& ppo, TrainObserver* observer = nullptr) {
   UpdateRecord r;
   const int u = state.counters.update;
   auto t0 = Clock::now();
-  r.roll = collect_rollout(cfg, task, agent, u, buf);
+  r.roll = collect_rollout(cfg, task, agent, u, buf, observer ? observer->rollout_observer(u + 1) : nullptr);
   r.t_roll = seconds_since(t0);
   t0 = Clock::now();
   try {
@@ -161,6 +161,8 @@ TrainResult train(TrainConfig cfg, const TrainOptions& opt) {
       if (!looks_like_run(dir)) throw OutputError(opt.out_dir + ": exists and is not a run folder; refusing to overwrite");
       for (const char* f : {"config.toml", "run.json", "progress.csv", "checkpoint.bin", "best.bin", "final_eval.json"})
         fs::remove(dir / f, ec);
+      // what the observers of apps/ write beside them (docs/HDF5.md): stale after an overwrite
+      for (const char* f : {"metrics.h5", "eval_episode.h5", "rollouts"}) fs::remove_all(dir / f, ec);
     }
   }
   state.config_text = to_toml(cfg);
@@ -179,6 +181,7 @@ TrainResult train(TrainConfig cfg, const TrainOptions& opt) {
     write_text((dir / "run.json").string(), run.dump(2) + "\n");
   }
   ProgressLog log((dir / "progress.csv").string(), opt.resume ? state.counters.update : -1);
+  if (opt.observer) opt.observer->start(opt.out_dir, state.counters.update);
 
   RolloutBuffer buf;
   PpoUpdater ppo;
@@ -188,7 +191,7 @@ TrainResult train(TrainConfig cfg, const TrainOptions& opt) {
     const auto t0 = Clock::now();
     UpdateRecord r;
     try {
-      r = run_update(cfg, task, agent, state, buf, ppo);
+      r = run_update(cfg, task, agent, state, buf, ppo, opt.observer);
     } catch (const DivergenceError& e) {
       throw std::runtime_error(std::string(e.what()) + "; run stopped, last good checkpoint kept: " + ckpt + " (update " +
                                std::to_string(state.counters.update) + ")");
@@ -205,12 +208,15 @@ TrainResult train(TrainConfig cfg, const TrainOptions& opt) {
     double std_mean = 0;
     for (int j = 0; j < net.action_dim(); ++j) std_mean += std::exp(static_cast<double>(net.logstd()[j])) / net.action_dim();
     const double eps = std::max(1, r.roll.episodes);
-    log.append({static_cast<double>(u), r.roll.episode_return / eps, r.roll.episode_cost / eps, r.roll.episode_length / eps,
-                ev.mean_return(), ev.mean_cost(), r.roll.collisions, state.counters.collisions,
-                r.roll.train_reward / samples_per_update, r.roll.modulation / samples_per_update, r.upd.loss_pi, r.upd.loss_v,
-                r.upd.loss_total, r.upd.entropy, r.upd.approx_kl, r.upd.clip_fraction, r.upd.grad_norm, std_mean, cfg.ppo.lr,
-                r.upd.return_mean, r.upd.value_mean, r.upd.adv_raw_mean, r.t_roll, r.t_upd, t_eval, t_total,
-                samples_per_update / t_total, state.counters.samples});
+    const std::vector<double> row = {
+        static_cast<double>(u), r.roll.episode_return / eps, r.roll.episode_cost / eps, r.roll.episode_length / eps,
+        ev.mean_return(), ev.mean_cost(), r.roll.collisions, state.counters.collisions,
+        r.roll.train_reward / samples_per_update, r.roll.modulation / samples_per_update, r.upd.loss_pi, r.upd.loss_v,
+        r.upd.loss_total, r.upd.entropy, r.upd.approx_kl, r.upd.clip_fraction, r.upd.grad_norm, std_mean, cfg.ppo.lr,
+        r.upd.return_mean, r.upd.value_mean, r.upd.adv_raw_mean, r.t_roll, r.t_upd, t_eval, t_total,
+        samples_per_update / t_total, state.counters.samples};
+    log.append(row);
+    if (opt.observer) opt.observer->update_done(u, row);
     save_checkpoint(ckpt, agent, state);
     if (improved) save_checkpoint(best, agent, state);
     if (cfg.status_every > 0 && (u % cfg.status_every == 0 || u == cfg.updates)) {

@@ -1,16 +1,34 @@
 // One training phase end to end (SPEC §8): builds the agent (fresh or from checkpoints), runs the
 // updates (rollout, PPO update, evaluation episode, progress row, atomic checkpoint), then the
 // final evaluation. Run folder: config.toml (resolved), run.json (git revision, threads),
-// progress.csv, checkpoint.bin (latest), best.bin (best evaluation), final_eval.json.
+// progress.csv, checkpoint.bin (latest), best.bin (best evaluation), final_eval.json; an observer
+// (TrainObserver) sees every update's metrics row and, on request, the rollout's env steps.
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "rl/agent.h"
 #include "rl/evaluate.h"
+#include "rl/rollout_observer.h"
 #include "rl/train_config.h"
 
 namespace ir2l::rl {
+
+// What a run reports while it trains (apps/ records it: metrics.h5, rollout files). Called in the
+// training thread; an observer only reads, so an observed run computes what an unobserved one does.
+class TrainObserver {
+ public:
+  virtual ~TrainObserver() = default;
+  // once, after the run folder and progress.csv are ready: `done_updates` is 0 for a new run, the
+  // checkpoint's update count on resume (progress.csv holds exactly that many rows)
+  virtual void start(const std::string& run_dir, int done_updates) = 0;
+  // an observer for the env steps of update `update`'s rollout (1-based), or null to not watch it
+  virtual RolloutObserver* rollout_observer(int update) = 0;
+  // after each update, with the row appended to progress.csv (progress_columns()), before the
+  // checkpoint of that update is written
+  virtual void update_done(int update, const std::vector<double>& row) = 0;
+};
 
 struct TrainOptions {
   std::string out_dir;
@@ -18,6 +36,7 @@ struct TrainOptions {
   bool overwrite = false;
   std::string git_revision = "unknown";
   std::string label;  // prefix of status lines
+  TrainObserver* observer = nullptr;  // optional; must outlive train()
 };
 
 struct TrainResult {

@@ -2,5 +2,6 @@
 ir2l_add_test_suite(ir2l_apps_tests ir2l_sim ir2l_io nlohmann_json::nlohmann_json)
 if(TARGET ir2l_apps_tests)
   add_dependencies(ir2l_apps_tests ir2l)
-  target_compile_definitions(ir2l_apps_tests PRIVATE IR2L_BINARY="$<TARGET_FILE:ir2l>")
+  target_compile_definitions(ir2l_apps_tests PRIVATE IR2L_BINARY="$<TARGET_FILE:ir2l>"
+                             IR2L_APPS_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 endif()

@@ -1,0 +1,96 @@
+#!/usr/bin/python3
+"""Training curves of a pipeline's transfer runs (the paper's fig_buttons_training_reward and
+fig_push_training_reward): per method, the evaluation reward after each update (one deterministic
+episode, raw task reward), the training collisions of each update's rollout (Σ h over its samples)
+and their running total; median over the seeds with the 25-75 % band.
+
+    /usr/bin/python3 analysis/plot_training.py DIR --target push --out push_training.png
+"""
+
+import argparse
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from plot_style import COLORS, LABELS, TASK_TITLES, apply_style, plt, save  # noqa: E402
+from run_data import DataError, Pipeline, load_progress  # noqa: E402
+
+PANELS = (
+    ("Metrics/EvalRet", "Evaluation reward", "task reward per episode"),
+    ("Metrics/TrainCollisions", "Training collisions per update", "hazard steps per update"),
+    ("Metrics/CumCollisions", "Cumulative training collisions", "hazard steps"),
+)
+
+
+def seed_curves(pipe, target, method, column):
+    """[seeds, updates] of one column (runs cut to the shortest one); None when no run has it."""
+    curves = []
+    for _, run in pipe.runs(target, method):
+        if not os.path.isdir(run):
+            continue
+        curves.append(load_progress(run)[column])
+    if not curves:
+        return None
+    n = min(len(c) for c in curves)
+    return np.stack([c[:n] for c in curves])
+
+
+def plot_target(pipe, target, out_path):
+    methods = pipe.methods[target]
+    fig, axes = plt.subplots(1, len(PANELS), figsize=(13, 4.0))
+    samples = None
+    for method in methods:
+        for ax, (column, title, ylabel) in zip(axes, PANELS):
+            c = seed_curves(pipe, target, method, column)
+            if c is None:
+                continue
+            x = np.arange(1, c.shape[1] + 1)
+            q25, med, q75 = np.percentile(c, [25, 50, 75], axis=0)
+            color = COLORS.get(method, "gray")
+            label = f"{LABELS.get(method, method)} (n={c.shape[0]})"
+            z = 3 if method == "ir2l" else 2  # IR²L on top: its curves often lie at 0
+            ax.plot(x, med, color=color, lw=2, label=label, marker="o" if len(x) <= 12 else None, ms=4, zorder=z)
+            ax.fill_between(x, q25, q75, color=color, alpha=0.2, lw=0)
+            ax.set_title(title)
+            ax.set_ylabel(ylabel)
+        if samples is None:
+            steps = seed_curves(pipe, target, method, "TotalEnvSteps")
+            if steps is not None and steps.shape[1] > 0:
+                samples = steps[0, 0]
+    xlabel = "update" + (f" ({samples:,.0f} samples each)" if samples else "")
+    for ax in axes:
+        ax.set_xlabel(xlabel)
+        ax.xaxis.get_major_locator().set_params(integer=True)
+    for ax in axes[1:]:  # counts: from 0, with a margin so that a curve at 0 stays visible
+        ax.set_ylim(bottom=-0.03 * max(1.0, ax.get_ylim()[1]))
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), frameon=False, bbox_to_anchor=(0.5, -0.06))
+    fig.suptitle(
+        f"{TASK_TITLES.get(target, target)}: training (median over seeds, band: 25–75 %)", fontsize=13, y=1.02
+    )
+    fig.tight_layout()
+    save(fig, out_path)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("dir", help="pipeline output folder (ir2l pipeline --out DIR)")
+    ap.add_argument("--target", required=True, help="buttons or push")
+    ap.add_argument("--out", required=True, help="PNG file to write")
+    a = ap.parse_args(argv)
+    try:
+        pipe = Pipeline(a.dir)
+        if a.target not in pipe.targets:
+            raise DataError(f"{a.dir}: no target '{a.target}' (has {', '.join(pipe.targets)})")
+        apply_style()
+        plot_target(pipe, a.target, a.out)
+    except DataError as e:
+        print(f"plot_training: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

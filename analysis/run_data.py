@@ -1,0 +1,100 @@
+"""Loading what `ir2l train` and `ir2l pipeline` write (docs/TRAINING.md, docs/HDF5.md).
+
+    load_metrics(path)        metrics.h5 -> {column: np.ndarray} (one value per update)
+    load_progress(run_dir)    metrics.h5 of a run folder, else its progress.csv (same columns)
+    load_final_eval(run_dir)  final_eval.json as a dict
+    Pipeline(dir)             a pipeline folder: targets, methods, seeds and run folders
+
+Needs only numpy and h5py (Debian: python3-numpy, python3-h5py).
+"""
+
+import csv
+import json
+import os
+
+import numpy as np
+
+
+class DataError(Exception):
+    """A file that is missing or not what it should be (the message names it)."""
+
+
+def _open_h5(path):
+    import h5py
+
+    try:
+        return h5py.File(path, "r")
+    except OSError:
+        # a writer that was killed leaves the file flagged as open for writing
+        try:
+            return h5py.File(path, "r", swmr=True)
+        except OSError as e:
+            raise DataError(f"{path}: not a readable HDF5 file ({e})") from None
+
+
+def load_metrics(path):
+    """The committed rows of metrics.h5 as {column name: float64 array}."""
+    if not os.path.exists(path):
+        raise DataError(f"{path}: no such file")
+    with _open_h5(path) as f:
+        if f.attrs.get("schema") != "ir2l-metrics":
+            raise DataError(f"{path}: not a metrics file (no schema 'ir2l-metrics')")
+        ds = f["progress"]
+        columns = json.loads(ds.attrs["columns"])
+        rows = min(int(f.attrs["committed_rows"]), ds.shape[0])
+        data = ds[:rows]
+    return {name: data[:, i].copy() for i, name in enumerate(columns)}
+
+
+def load_progress_csv(path):
+    """progress.csv as {column name: float64 array}."""
+    with open(path, newline="") as f:
+        reader = csv.reader(f)
+        header = next(reader)
+        rows = [[float(v) for v in r] for r in reader if r]
+    data = np.array(rows, dtype=np.float64).reshape(len(rows), len(header))
+    return {name: data[:, i].copy() for i, name in enumerate(header)}
+
+
+def load_progress(run_dir):
+    """A run's per-update metrics: metrics.h5 when present, else progress.csv."""
+    h5 = os.path.join(run_dir, "metrics.h5")
+    if os.path.exists(h5):
+        return load_metrics(h5)
+    csv_path = os.path.join(run_dir, "progress.csv")
+    if not os.path.exists(csv_path):
+        raise DataError(f"{run_dir}: neither metrics.h5 nor progress.csv")
+    return load_progress_csv(csv_path)
+
+
+def load_final_eval(run_dir):
+    path = os.path.join(run_dir, "final_eval.json")
+    if not os.path.exists(path):
+        raise DataError(f"{path}: no such file (the run has not finished)")
+    with open(path) as f:
+        return json.load(f)
+
+
+class Pipeline:
+    """A pipeline output folder (ir2l pipeline --out DIR): summary.json and the run folders."""
+
+    def __init__(self, root):
+        self.root = root
+        path = os.path.join(root, "summary.json")
+        if not os.path.exists(path):
+            raise DataError(f"{path}: no such file (not a finished pipeline folder)")
+        with open(path) as f:
+            self.summary = json.load(f)
+        self.seeds = list(self.summary.get("seeds", []))
+        results = self.summary.get("results", {})
+        self.targets = [t for t in ("buttons", "push") if t in results] + [
+            t for t in results if t not in ("buttons", "push")
+        ]
+        self.methods = {t: [m for m in ("ir2l", "random", "pretrained") if m in results[t]] for t in self.targets}
+
+    def run_dir(self, target, method, seed):
+        return os.path.join(self.root, target, method, f"seed{seed}")
+
+    def runs(self, target, method):
+        """(seed, run folder) of every seed of a method on a target."""
+        return [(s, self.run_dir(target, method, s)) for s in self.seeds]

@@ -1,0 +1,119 @@
+// `ir2l pipeline` end to end at a few seconds' size: every run has metrics.h5, each target's first
+// IR2L seed has its recorded evaluation episode (= episode 0 of the final evaluation), the
+// recorded training rollouts carry the instinct's actions and modulation, and DIR/plots/ holds
+// the six figures, each a real picture; without a plotting Python the pipeline notes it and succeeds.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "io/metrics_writer.h"
+#include "io/rollout_reader.h"
+#include "tests/apps/recording_test_util.h"
+
+namespace ir2l::apps::testing {
+namespace {
+
+// the tiny preset, smaller: 2 seeds, 4 worlds x 200 steps, 2-3 updates per run
+const char* kMiniPreset = R"([pipeline]
+seeds = [1, 2]
+stage_seed = 1000
+jobs = 2
+
+[common]
+threads = 1
+worlds = 4
+steps_per_update = 200
+episode_steps = 200
+final_eval_episodes = 4
+status_every = 0
+
+[common.network]
+hidden_width = 16
+
+[phase1]
+updates = 3
+
+[phase2]
+updates = 3
+
+[pretrain]
+updates = 2
+
+[transfer]
+updates = 3
+)";
+
+const std::vector<std::string> kPlots = {"buttons_training.png",   "buttons_results.png", "buttons_trajectory.png",
+                                         "push_training.png",      "push_results.png",    "push_trajectory.png"};
+
+TEST_F(RecordingTest, PipelineWritesMetricsEpisodesAndPlots) {
+  std::ofstream(path("mini.toml")) << kMiniPreset;
+  const std::string out = path("out");
+  const RunResult r = ir2l("pipeline --preset " + path("mini.toml") + " --out " + out + " --record-every 2 --record-worlds 2");
+  ASSERT_EQ(r.code, 0) << r.err << r.out;
+
+  // every run: metrics.h5 with one row per update
+  std::vector<std::pair<std::string, int>> runs = {{"phase1", 3}, {"phase2", 3}, {"pretrain", 2}};
+  for (const char* t : {"buttons", "push"})
+    for (const char* m : {"ir2l", "random", "pretrained"})
+      for (int s : {1, 2}) runs.push_back({std::string(t) + "/" + m + "/seed" + std::to_string(s), 3});
+  for (const auto& [name, updates] : runs) {
+    SCOPED_TRACE(name);
+    EXPECT_EQ(io::read_metrics(out + "/" + name + "/metrics.h5").rows(), static_cast<std::size_t>(updates));
+    EXPECT_TRUE(fs::exists(out + "/" + name + "/rollouts/update_0001.h5"));
+    EXPECT_TRUE(fs::exists(out + "/" + name + "/rollouts/update_0003.h5") == (updates == 3));
+  }
+
+  // Phase 2's recorded rollout: the instinct's actions and modulation are in it
+  {
+    const io::RolloutFile f = io::open_rollout(out + "/phase2/rollouts/update_0003.h5");
+    EXPECT_EQ(f.num_transitions(), 2 * 200);
+    const auto m = f.read_float("modulation"), ia = f.read_float("instinct_actions");
+    EXPECT_GT(*std::max_element(m.begin(), m.end()) - *std::min_element(m.begin(), m.end()), 0.01f);
+    EXPECT_GT(*std::max_element(ia.begin(), ia.end()) - *std::min_element(ia.begin(), ia.end()), 0.01f);
+  }
+
+  // Figure 8's episodes: one whole deterministic episode, the final evaluation's episode 0
+  for (const char* target : {"buttons", "push"}) {
+    SCOPED_TRACE(target);
+    const std::string run = out + "/" + target + "/ir2l/seed1";
+    const io::RolloutFile f = io::open_rollout(run + "/eval_episode.h5");
+    EXPECT_TRUE(f.complete());
+    ASSERT_EQ(f.num_episodes(), 1);
+    EXPECT_EQ(f.num_transitions(), 200);
+    const auto fe = nlohmann::json::parse(slurp(run + "/final_eval.json"));
+    const double want = fe["returns"][0].get<double>();
+    EXPECT_NEAR(f.read_double("episodes/return")[0], want, 1e-6 * std::fmax(1.0, std::fabs(want)));
+    EXPECT_EQ(f.read_double("episodes/cost_return")[0], fe["costs"][0].get<double>());
+    const auto m = f.read_float("modulation");
+    EXPECT_NE(*std::min_element(m.begin(), m.end()), 1.0f);  // the instinct acted
+    EXPECT_FALSE(fs::exists(out + "/" + target + "/ir2l/seed2/eval_episode.h5"));
+  }
+
+  if (!have_plotting_python()) {
+    EXPECT_NE(r.out.find("plots: skipped"), std::string::npos) << r.out;
+    GTEST_SKIP() << "no /usr/bin/python3 with numpy, h5py and matplotlib: the figures are not checked";
+  }
+  std::string files;
+  for (const std::string& p : kPlots) {
+    EXPECT_TRUE(fs::exists(out + "/plots/" + p)) << p << "\n" << slurp(out + "/plots/plot.log");
+    files += " " + out + "/plots/" + p;
+  }
+  const std::string check = std::string("/usr/bin/python3 ") + IR2L_APPS_TEST_DIR + "/check_png.py" + files + " >" +
+                            path("check.txt") + " 2>&1";
+  EXPECT_EQ(std::system(check.c_str()), 0) << slurp(path("check.txt"));
+
+  // resumed without a plotting Python: every run reused, a note instead of plots, still success
+  fs::remove_all(out + "/plots");
+  const RunResult again = ir2l("pipeline --preset " + path("mini.toml") + " --out " + out + " --resume",
+                         "IR2L_PYTHON=/nonexistent/python3");
+  ASSERT_EQ(again.code, 0) << again.err;
+  EXPECT_NE(again.out.find("plots: skipped"), std::string::npos) << again.out;
+  EXPECT_EQ(again.out.find("evaluation episode recorded"), std::string::npos) << again.out;  // kept
+  EXPECT_FALSE(fs::exists(out + "/plots/buttons_training.png"));
+}
+
+}  // namespace
+}  // namespace ir2l::apps::testing
