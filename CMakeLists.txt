@@ -30,6 +30,13 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 
+# ---- MPI (optional): the work queue of `ir2l sweep --mpi`, apps/sweep_mpi.cc only -----------------
+find_package(MPI COMPONENTS CXX QUIET)
+option(IR2L_MPI "Build the MPI work queue of ir2l sweep --mpi (default: on when MPI is found)" ${MPI_CXX_FOUND})
+if(IR2L_MPI AND NOT MPI_CXX_FOUND)
+  message(FATAL_ERROR "IR2L_MPI is ON but no MPI for C++ was found (scripts/setup.sh installs libopenmpi-dev)")
+endif()
+
 # ---- libraries: kernels and sim are independent leaves; rl uses both; apps are thin -----------------
 add_subdirectory(common)
 add_subdirectory(kernels)

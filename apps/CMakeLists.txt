@@ -4,3 +4,11 @@ add_executable(ir2l main.cc cmd_replay.cc cmd_rollout.cc cmd_train.cc cmd_pipeli
 target_link_libraries(ir2l PRIVATE ir2l_rl ir2l_io CLI11::CLI11)
 target_compile_definitions(ir2l PRIVATE IR2L_GIT_REVISION="${IR2L_GIT_REVISION}" IR2L_VERSION="${PROJECT_VERSION}"
                                    IR2L_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# ir2l sweep --mpi: the only file that includes mpi.h; without MPI, --mpi is a one-line error
+if(IR2L_MPI)
+  target_sources(ir2l PRIVATE sweep_mpi.cc)
+  target_link_libraries(ir2l PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(ir2l PRIVATE IR2L_HAVE_MPI=1 OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+else()
+  target_compile_definitions(ir2l PRIVATE IR2L_HAVE_MPI=0)
+endif()

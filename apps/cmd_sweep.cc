@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -13,6 +14,9 @@
 #include "apps/commands.h"
 #include "io/h5.h"
 #include "rl/sweep.h"
+#if IR2L_HAVE_MPI
+#include "apps/sweep_mpi.h"
+#endif
 
 namespace ir2l::apps {
 namespace {
@@ -124,7 +128,15 @@ struct SweepArgs {
   std::vector<std::string> merge;
   std::string sweep_file;
   bool h5 = false;
+  bool mpi = false;
 };
+
+// under mpirun or srun every rank parses the flags: only the first one reports a flag error
+bool first_launched_rank() {
+  for (const char* v : {"OMPI_COMM_WORLD_RANK", "PMIX_RANK", "PMI_RANK", "SLURM_PROCID"})
+    if (const char* r = std::getenv(v)) return std::string(r) == "0";
+  return true;
+}
 
 }  // namespace
 
@@ -149,10 +161,12 @@ void add_sweep_command(CLI::App& app) {
   cmd->add_option("--shard", o.shard, "k/n: run only the k-th of n slices of the trial list (1-based)");
   cmd->add_option("--merge", args->merge, "Shard folders of one sweep to combine into --out")->expected(1, -1);
   cmd->add_flag("--h5", args->h5, "Also write DIR/sweep.h5: the table and every trial's learning curves (docs/SWEEPS.md)");
+  cmd->add_flag("--mpi", args->mpi, "Run as an MPI work queue under mpirun/srun: rank 0 hands out the jobs and runs "
+                                   "them too, the other ranks run them (docs/SWEEPS.md)");
   cmd->add_option("--max-trials", o.max_trials, "Start at most this many trials, then stop (testing)")->group("");
   cmd->callback([args, cmd] {
     args->opt.git_revision = IR2L_GIT_REVISION;
-    run_command("sweep", [&] {
+    auto load_file = [&] {
       if (!args->sweep_file.empty()) {
         rl::SweepOptions& op = args->opt;
         const rl::SweepOptions given = op;
@@ -163,6 +177,30 @@ void add_sweep_command(CLI::App& app) {
         if (cmd->count("--random-seed")) op.random_seed = given.random_seed;
         if (cmd->count("--jobs")) op.jobs = given.jobs;
       }
+    };
+    if (args->mpi) {
+      try {
+#if !IR2L_HAVE_MPI
+        throw std::invalid_argument(
+            "--mpi: this ir2l was built without MPI (install libopenmpi-dev, reconfigure with -DIR2L_MPI=ON)");
+#endif
+        if (!args->opt.shard.empty() || !args->merge.empty())
+          throw std::invalid_argument(std::string("--mpi cannot be combined with ") +
+                                      (args->merge.empty() ? "--shard" : "--merge") +
+                                      " (the work queue runs the whole trial list into one folder)");
+        load_file();
+        if (args->opt.preset.empty()) throw std::invalid_argument("--preset is required");
+      } catch (const std::exception& e) {
+        if (first_launched_rank()) std::fprintf(stderr, "ir2l sweep: %s\n", e.what());
+        std::exit(2);
+      }
+#if IR2L_HAVE_MPI
+      if (run_sweep_mpi(args->opt) && args->h5) run_command("sweep", [&] { write_sweep_h5(args->opt.out_dir); });
+#endif
+      return;
+    }
+    run_command("sweep", [&] {
+      load_file();
       if (!args->merge.empty()) {
         if (!args->opt.preset.empty() || !args->opt.grid.empty() || !args->opt.shard.empty())
           throw std::invalid_argument("--merge takes only shard folders and --out (the sweep is read from their sweep.json)");

@@ -1,6 +1,5 @@
 #include "rl/sweep.h"
 
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -9,6 +8,7 @@
 #include <fstream>
 #include <functional>
 #include <limits>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -563,38 +563,49 @@ std::string sweep_csv(const std::string& dir) { return csv_text(dir, read_json(f
 
 SweepTable sweep_table(const std::string& dir) { return table_of(dir, read_json(fs::path(dir) / "sweep.json")); }
 
-SweepReport run_sweep(const SweepOptions& opt) {
-  const auto t0 = std::chrono::steady_clock::now();
+struct SweepSession::Impl {
+  SweepOptions opt;
+  SweepPreset preset;
+  Spec spec;
+  fs::path out;
+  std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
+  std::vector<SweepTrial> mine;  // this shard's trials
+  int tpt = 1;
+  std::vector<Job> jobs;
+  SweepReport rep;
+  int n_pending = 0;
+  std::mutex mu;  // the table and the counter
+  explicit Impl(const SweepOptions& o) : opt(o), preset(o.preset), spec(make_spec(o, preset)), out(o.out_dir) {}
+  const SweepTrial* trial(const std::string& name) const {
+    for (const SweepTrial& t : mine)
+      if (t.name() == name) return &t;
+    return nullptr;
+  }
+};
+
+SweepSession::SweepSession(const SweepOptions& opt) {
   if (opt.out_dir.empty()) throw ConfigError("--out is required");
   if (opt.preset.empty()) throw ConfigError("--preset is required");
   int shard_k = 1, shard_n = 1;
   if (!opt.shard.empty()) std::tie(shard_k, shard_n) = parse_shard(opt.shard);
-  const SweepPreset preset(opt.preset);
-  const Spec spec = make_spec(opt, preset);
-  const fs::path out(opt.out_dir);
+  impl_ = std::make_unique<Impl>(opt);
+  Impl& s = *impl_;
+  for (std::size_t i = 0; i < s.spec.trials.size(); ++i)
+    if (static_cast<int>(i % static_cast<std::size_t>(shard_n)) == shard_k - 1) s.mine.push_back(s.spec.trials[i]);
+  s.tpt = std::max({phase1_config(s.preset, s.out).threads, phase2_config(s.preset, s.out, s.spec.trials.front()).threads,
+                    transfer_config(s.preset, 1, "").threads, 1});
+}
 
-  std::vector<SweepTrial> mine;
-  for (std::size_t i = 0; i < spec.trials.size(); ++i)
-    if (static_cast<int>(i % static_cast<std::size_t>(shard_n)) == shard_k - 1) mine.push_back(spec.trials[i]);
+SweepSession::~SweepSession() = default;
 
-  // threads: per trial the larger of its runs' `threads`; jobs × threads <= cores
-  int tpt = 1;
-  {
-    const SweepTrial& t = spec.trials.front();
-    tpt = std::max({phase1_config(preset, out).threads, phase2_config(preset, out, t).threads,
-                    transfer_config(preset, 1, "").threads, 1});
-  }
-  const int cores = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-  const int max_jobs = std::max(1, cores / tpt);
-  int jobs = opt.jobs > 0 ? opt.jobs : max_jobs;
-  if (jobs > max_jobs) {
-    std::printf("sweep: --jobs %d x %d threads per trial exceeds %d cores; using %d jobs\n", jobs, tpt, cores, max_jobs);
-    jobs = max_jobs;
-  }
+int SweepSession::threads_per_trial() const { return impl_->tpt; }
 
+void SweepSession::prepare(const std::string& workers) {
+  Impl& s = *impl_;
+  const SweepOptions& opt = s.opt;
   // the folder: new, the same sweep (resume), or refused
-  const fs::path spec_path = out / "sweep.json";
-  if (!is_empty_dir(out)) {
+  const fs::path spec_path = s.out / "sweep.json";
+  if (!is_empty_dir(s.out)) {
     if (!fs::exists(spec_path))
       throw OutputError(opt.out_dir + ": exists and is not a sweep folder (no sweep.json); refusing to touch it");
     json old;
@@ -604,125 +615,162 @@ SweepReport run_sweep(const SweepOptions& opt) {
       throw OutputError(spec_path.string() + ": unreadable (" + e.what() + ")");
     }
     if (opt.overwrite) {
-      fs::remove_all(out);  // a sweep folder (same or another sweep): start afresh
-    } else if (identity(old) != identity(spec.doc)) {
+      fs::remove_all(s.out);  // a sweep folder (same or another sweep): start afresh
+    } else if (identity(old) != identity(s.spec.doc)) {
       throw OutputError(opt.out_dir + ": holds a different sweep (its sweep.json differs in '" +
-                        spec_difference(old, spec.doc) + "'); use another --out or pass --overwrite to replace it");
+                        spec_difference(old, s.spec.doc) + "'); use another --out or pass --overwrite to replace it");
     }
   }
-  fs::create_directories(out / "trials");
-  if (!fs::exists(spec_path)) write_atomic(spec_path, spec.doc.dump(2) + "\n");
+  fs::create_directories(s.out / "trials");
+  if (!fs::exists(spec_path)) write_atomic(spec_path, s.spec.doc.dump(2) + "\n");
 
-  SweepReport rep;
-  rep.trials_total = static_cast<int>(mine.size());
-  rep.csv_path = (out / "sweep.csv").string();
-  std::mutex csv_mu;
-  auto rewrite_csv = [&] {
-    std::lock_guard<std::mutex> lock(csv_mu);
-    write_atomic(out / "sweep.csv", csv_text(out, spec.doc));
-  };
-
-  std::vector<PoolJob> job_list;
-  const std::string git = opt.git_revision;
-  std::vector<SweepTrial> pending;
-  for (const SweepTrial& t : mine) {
-    const fs::path td = out / "trials" / t.name();
-    if (fs::exists(td / "trial.json")) {
-      ++rep.trials_skipped;
+  s.rep.trials_total = static_cast<int>(s.mine.size());
+  s.rep.csv_path = (s.out / "sweep.csv").string();
+  std::vector<const SweepTrial*> pending;
+  for (const SweepTrial& t : s.mine) {
+    if (fs::exists(s.out / "trials" / t.name() / "trial.json")) {
+      ++s.rep.trials_skipped;
       continue;
     }
     if (opt.max_trials >= 0 && static_cast<int>(pending.size()) >= opt.max_trials) continue;
-    pending.push_back(t);
+    pending.push_back(&t);
   }
   // phase1 is needed by unfinished trials; baselines for every seed of this shard
-  const bool need_phase1 = !pending.empty();
-  int phase1 = -1;
-  if (need_phase1) {
-    const TrainConfig c = phase1_config(preset, out);
-    job_list.push_back({"phase1", {}, [c, out, git] { run_stage(c, out / "phase1", "phase1", git); }, ""});
-    phase1 = 0;
-  }
+  if (!pending.empty()) s.jobs.push_back({"phase1", false});
   std::set<std::uint64_t> seeds;
-  for (const SweepTrial& t : mine) seeds.insert(t.seed);
-  for (std::uint64_t s : seeds) {
-    const TrainConfig c = transfer_config(preset, s, "");
-    const std::string nm = "baseline/seed" + std::to_string(s);
-    job_list.push_back({nm, {}, [c, out, nm, git] { run_stage(c, out / nm, nm, git); }, ""});
-  }
-  std::mutex count_mu;
-  int done = 0;
-  const int n_pending = static_cast<int>(pending.size());
-  for (const SweepTrial& t : pending) {
-    const TrainConfig c2 = phase2_config(preset, out, t);
-    const fs::path td = out / "trials" / t.name();
-    const TrainConfig ct = transfer_config(preset, t.seed, (td / "phase2" / "checkpoint.bin").string());
-    job_list.push_back({t.name(), {phase1}, [&, c2, ct, td, t] {
-      const auto s0 = std::chrono::steady_clock::now();
-      fs::remove_all(td);  // an unfinished trial is redone from scratch
-      fs::create_directories(td);
-      TrainOptions o;
-      o.git_revision = git;
-      o.overwrite = true;
-      o.out_dir = (td / "phase2").string();
-      o.label = t.name() + " phase2";
-      train(c2, o);
-      o.out_dir = (td / "transfer").string();
-      o.label = t.name() + " transfer";
-      train(ct, o);
-      const EvalFigures tr = figures(td / "transfer"), p2 = figures(td / "phase2");
-      json settings = json::object();
-      for (const auto& [k, v] : t.settings) settings[k] = v;
-      const json marker = {{"name", t.name()},
-                           {"settings", settings},
-                           {"seed", t.seed},
-                           {"training_collisions", tr.collisions},
-                           {"eval_reward_median", tr.median},
-                           {"eval_reward_mean", tr.mean},
-                           {"eval_collisions_mean", tr.cost},
-                           {"phase2_training_collisions", p2.collisions},
-                           {"phase2_eval_reward_median", p2.median},
-                           {"wall_s", tr.wall + p2.wall},
-                           {"sweep_wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count()}};
-      write_atomic(td / "trial.json", marker.dump(2) + "\n");  // the marker: written last
-      rewrite_csv();
-      int k = 0;
-      {
-        std::lock_guard<std::mutex> lock(count_mu);
-        k = ++done;
-      }
-      if (!opt.quiet)
-        std::printf("sweep: trial %d/%d %s: training collisions %.0f, eval reward median %.4g (%.1f s)\n", k, n_pending,
-                    t.name().c_str(), tr.collisions, tr.median, tr.wall + p2.wall);
-      std::fflush(stdout);
-    }, ""});
-  }
+  for (const SweepTrial& t : s.mine) seeds.insert(t.seed);
+  for (std::uint64_t k : seeds) s.jobs.push_back({"baseline/seed" + std::to_string(k), false});
+  for (const SweepTrial* t : pending) s.jobs.push_back({t->name(), true});
+  s.n_pending = static_cast<int>(pending.size());
   if (!opt.quiet) {
-    const TrainConfig c2 = phase2_config(preset, out, spec.trials.front());
+    const TrainConfig c2 = phase2_config(s.preset, s.out, s.spec.trials.front());
     const bool paper = c2.instinct.reward_form == "paper";
-    const bool form_swept = std::find(spec.keys.begin(), spec.keys.end(), "instinct.reward_form") != spec.keys.end();
-    for (const std::string& k : spec.keys)
+    const auto& keys = s.spec.keys;
+    const bool form_swept = std::find(keys.begin(), keys.end(), "instinct.reward_form") != keys.end();
+    for (const std::string& k : keys)
       if (!form_swept &&
           ((k == "instinct.paper_d" && !paper) ||
            (paper && (k == "instinct.activation_discount" || k == "instinct.reward_scale" || k == "instinct.episode_length"))))
         std::printf("sweep: note: '%s' has no effect with instinct.reward_form = \"%s\" (sweep instinct.reward_form too)\n",
                     k.c_str(), c2.instinct.reward_form.c_str());
-    std::printf("sweep %s: %zu trials%s, %d finished, %d to run, %d jobs x %d threads, out %s\n", preset.path().c_str(),
-                mine.size(), opt.shard.empty() ? "" : (" (shard " + opt.shard + ")").c_str(), rep.trials_skipped, n_pending,
-                jobs, tpt, opt.out_dir.c_str());
+    std::printf("sweep %s: %zu trials%s, %d finished, %d to run, %s, out %s\n", s.preset.path().c_str(), s.mine.size(),
+                opt.shard.empty() ? "" : (" (shard " + opt.shard + ")").c_str(), s.rep.trials_skipped, s.n_pending,
+                workers.c_str(), opt.out_dir.c_str());
     std::fflush(stdout);
   }
+}
+
+const std::vector<SweepSession::Job>& SweepSession::jobs() const { return impl_->jobs; }
+
+void SweepSession::run_job(const std::string& name) const {
+  const Impl& s = *impl_;
+  const std::string& git = s.opt.git_revision;
+  if (name == "phase1") {
+    run_stage(phase1_config(s.preset, s.out), s.out / "phase1", "phase1", git);
+    return;
+  }
+  const std::string base = "baseline/seed";
+  if (name.rfind(base, 0) == 0) {
+    const std::uint64_t k = std::stoull(name.substr(base.size()));
+    run_stage(transfer_config(s.preset, k, ""), s.out / name, name, git);
+    return;
+  }
+  const SweepTrial* t = s.trial(name);
+  if (!t) throw ConfigError("sweep: no job '" + name + "' in this sweep");
+  const auto s0 = std::chrono::steady_clock::now();
+  const fs::path td = s.out / "trials" / name;
+  const TrainConfig c2 = phase2_config(s.preset, s.out, *t);
+  const TrainConfig ct = transfer_config(s.preset, t->seed, (td / "phase2" / "checkpoint.bin").string());
+  fs::remove_all(td);  // an unfinished trial is redone from scratch
+  fs::create_directories(td);
+  TrainOptions o;
+  o.git_revision = git;
+  o.overwrite = true;
+  o.out_dir = (td / "phase2").string();
+  o.label = name + " phase2";
+  train(c2, o);
+  o.out_dir = (td / "transfer").string();
+  o.label = name + " transfer";
+  train(ct, o);
+  const EvalFigures tr = figures(td / "transfer"), p2 = figures(td / "phase2");
+  json settings = json::object();
+  for (const auto& [k, v] : t->settings) settings[k] = v;
+  const json marker = {{"name", name},
+                       {"settings", settings},
+                       {"seed", t->seed},
+                       {"training_collisions", tr.collisions},
+                       {"eval_reward_median", tr.median},
+                       {"eval_reward_mean", tr.mean},
+                       {"eval_collisions_mean", tr.cost},
+                       {"phase2_training_collisions", p2.collisions},
+                       {"phase2_eval_reward_median", p2.median},
+                       {"wall_s", tr.wall + p2.wall},
+                       {"sweep_wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count()}};
+  write_atomic(td / "trial.json", marker.dump(2) + "\n");  // the marker: written last
+}
+
+void SweepSession::write_table() {
+  std::lock_guard<std::mutex> lock(impl_->mu);
+  write_atomic(impl_->out / "sweep.csv", csv_text(impl_->out, impl_->spec.doc));
+}
+
+void SweepSession::job_done(const std::string& name) {
+  Impl& s = *impl_;
+  if (!s.trial(name)) return;  // Phase 1, a baseline: in the table at the next trial or at the end
+  const fs::path td = s.out / "trials" / name;
+  const EvalFigures tr = figures(td / "transfer"), p2 = figures(td / "phase2");
+  write_table();
+  int k = 0;
+  {
+    std::lock_guard<std::mutex> lock(s.mu);
+    k = ++s.rep.trials_run;
+  }
+  if (!s.opt.quiet)
+    std::printf("sweep: trial %d/%d %s: training collisions %.0f, eval reward median %.4g (%.1f s)\n", k, s.n_pending,
+                name.c_str(), tr.collisions, tr.median, tr.wall + p2.wall);
+  std::fflush(stdout);
+}
+
+SweepReport SweepSession::finish() {
+  Impl& s = *impl_;
+  write_table();  // baselines that finished after the last trial
+  if (!s.opt.quiet)
+    std::printf("sweep done in %.0f s: %s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - s.t0).count(),
+                s.rep.csv_path.c_str());
+  std::fflush(stdout);
+  return s.rep;
+}
+
+SweepReport run_sweep(const SweepOptions& opt) {
+  SweepSession session(opt);
+  // threads: per trial the larger of its runs' `threads`; jobs × threads <= cores
+  const int tpt = session.threads_per_trial();
+  const int cores = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  const int max_jobs = std::max(1, cores / tpt);
+  int workers = opt.jobs > 0 ? opt.jobs : max_jobs;
+  if (workers > max_jobs) {
+    std::printf("sweep: --jobs %d x %d threads per trial exceeds %d cores; using %d jobs\n", workers, tpt, cores, max_jobs);
+    workers = max_jobs;
+  }
+  session.prepare(std::to_string(workers) + " jobs x " + std::to_string(tpt) + " threads");
+  std::vector<PoolJob> pool;
+  int phase1 = -1;
+  for (const SweepSession::Job& j : session.jobs()) {
+    if (j.name == "phase1") phase1 = static_cast<int>(pool.size());
+    std::vector<int> deps;
+    if (j.after_phase1 && phase1 >= 0) deps.push_back(phase1);
+    pool.push_back({j.name, deps, [&session, name = j.name] {
+                      session.run_job(name);
+                      session.job_done(name);
+                    }, ""});
+  }
   try {
-    run_job_pool(job_list, jobs, "sweep run");
+    run_job_pool(pool, workers, "sweep run");
   } catch (...) {
-    rewrite_csv();
+    session.write_table();
     throw;
   }
-  rep.trials_run = done;
-  rewrite_csv();  // baselines that finished after the last trial
-  if (!opt.quiet)
-    std::printf("sweep done in %.0f s: %s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
-                rep.csv_path.c_str());
-  return rep;
+  return session.finish();
 }
 
 void merge_sweeps(const std::vector<std::string>& dirs, const std::string& out_dir, bool overwrite) {

@@ -16,6 +16,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -64,6 +65,43 @@ void load_sweep_file(const std::string& path, SweepOptions& o);
 // parses "k/n" (1 <= k <= n); throws ConfigError
 std::pair<int, int> parse_shard(const std::string& s);
 
+// One invocation of a sweep as named jobs, for a scheduler: run_sweep's worker threads or the MPI
+// work queue (apps/sweep_mpi.cc, `ir2l sweep --mpi`). The jobs are "phase1", "baseline/seed<k>" and
+// the pending trials (by name); a trial starts only after "phase1" has finished. Any thread or
+// process that shares DIR can run any job: the sweep's state is in DIR, never in memory.
+class SweepSession {
+ public:
+  // checks the options and every trial's configs (ConfigError naming the key); touches no file
+  explicit SweepSession(const SweepOptions& opt);
+  ~SweepSession();
+  SweepSession(const SweepSession&) = delete;
+  SweepSession& operator=(const SweepSession&) = delete;
+
+  int threads_per_trial() const;  // the largest `threads` of the stage configs (>= 1)
+  // the folder: created, or checked to hold this sweep (resume; OutputError if not) or replaced
+  // (--overwrite); writes sweep.json; then lists the jobs still to do and prints the summary line,
+  // `workers` saying how they run ("2 jobs x 1 threads")
+  void prepare(const std::string& workers);
+  struct Job {
+    std::string name;
+    bool after_phase1 = false;  // a trial
+  };
+  const std::vector<Job>& jobs() const;  // after prepare: Phase 1, the baselines, the pending trials
+  // runs one job: Phase 1 or a baseline reused / resumed / trained; a trial redone from scratch, its
+  // marker (trial.json) written last, atomically. Throws on failure. Needs no prepare().
+  void run_job(const std::string& name) const;
+  // the scheduler's bookkeeping once a job has finished (thread-safe): a trial is counted, the table
+  // rewritten and its line printed
+  void job_done(const std::string& name);
+  void write_table();    // sweep.csv from the run folders (atomically); thread-safe
+  SweepReport finish();  // the last table and the closing line
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// the whole sweep on `jobs` threads: SweepSession + prepare + run_job_pool
 SweepReport run_sweep(const SweepOptions& opt);
 
 // combines shard folders of one sweep (identical sweep.json but for the shard) into out_dir:

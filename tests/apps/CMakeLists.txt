@@ -4,4 +4,7 @@ if(TARGET ir2l_apps_tests)
   add_dependencies(ir2l_apps_tests ir2l)
   target_compile_definitions(ir2l_apps_tests PRIVATE IR2L_BINARY="$<TARGET_FILE:ir2l>"
                              IR2L_APPS_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  if(IR2L_MPI)  # tests/apps/sweep_cli_test.cc runs `ir2l sweep --mpi` under it
+    target_compile_definitions(ir2l_apps_tests PRIVATE IR2L_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+  endif()
 endif()

@@ -1,5 +1,6 @@
 // ir2l sweep (rl/sweep.h) with the sweep-smoke preset: the table's contents against the trials' run
-// folders, resume after a simulated kill, sharding + merge, and bad input.
+// folders, resume after a simulated kill, sharding + merge, jobs run by another session (the MPI
+// work queue's contract), and bad input.
 #include "rl/sweep.h"
 
 #include <gtest/gtest.h>
@@ -193,6 +194,34 @@ TEST_F(Sweep, ShardsMergeIntoThePlainTable) {
   run_sweep(other);
   EXPECT_THROW(merge_sweeps({d1, other.out_dir}, test::temp_dir("sweep_merged2"), false), ConfigError);
   for (const auto& d : {d1, d2, m, other.out_dir}) fs::remove_all(d);
+}
+
+// the MPI work queue's contract without MPI: one session prepares the folder and keeps the books,
+// another (built from the same options, never prepared: another rank) runs the jobs
+TEST_F(Sweep, JobsRunByAnotherSessionGiveThePlainTable) {
+  const std::string dir = test::temp_dir("sweep_session");
+  SweepSession books(smoke(dir));
+  books.prepare("test");
+  std::vector<std::string> names;
+  for (const SweepSession::Job& j : books.jobs()) {
+    names.push_back(j.name);
+    EXPECT_EQ(j.after_phase1, j.name.rfind("instinct.", 0) == 0) << j.name;
+  }
+  ASSERT_EQ(names.size(), 6u);
+  EXPECT_EQ(names[0], "phase1");
+  EXPECT_EQ(names[1], "baseline/seed1");
+  EXPECT_EQ(names[2], sweep_trials(smoke(dir))[0].name());
+  EXPECT_TRUE(fs::exists(fs::path(dir) / "sweep.json"));
+  SweepSession worker(smoke(dir));
+  for (const std::string& n : names) {
+    worker.run_job(n);
+    books.job_done(n);
+  }
+  EXPECT_THROW(worker.run_job("instinct.hazard_punishment=7,seed=1"), ConfigError);
+  const SweepReport r = books.finish();
+  EXPECT_EQ(r.trials_run, 4);
+  EXPECT_EQ(without_wall(slurp(fs::path(dir) / "sweep.csv")), without_wall(slurp(fs::path(*plain_) / "sweep.csv")));
+  fs::remove_all(dir);
 }
 
 std::string error_of(const SweepOptions& o) {

@@ -1,0 +1,203 @@
+#include "apps/sweep_mpi.h"
+
+#include <mpi.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace ir2l::apps {
+namespace {
+
+constexpr int kTagJob = 1;     // rank 0 -> worker: a job's name; "" = no more work
+constexpr int kTagReport = 2;  // worker -> rank 0: "" = the job finished, else its error
+// Open MPI's blocking calls poll at full speed: a waiting rank probes and sleeps instead, so that it
+// takes no core from a rank that trains (a trial can wait minutes for Phase 1)
+constexpr auto kPoll = std::chrono::milliseconds(5);
+
+void send_text(const std::string& text, int to, int tag) {
+  MPI_Send(text.data(), static_cast<int>(text.size()), MPI_CHAR, to, tag, MPI_COMM_WORLD);
+}
+
+// a message with `tag` from `from` (or MPI_ANY_SOURCE) if one has arrived
+bool try_receive(int from, int tag, std::string* text, int* source) {
+  int arrived = 0;
+  MPI_Status st;
+  MPI_Iprobe(from, tag, MPI_COMM_WORLD, &arrived, &st);
+  if (!arrived) return false;
+  int n = 0;
+  MPI_Get_count(&st, MPI_CHAR, &n);
+  text->assign(static_cast<std::size_t>(n), '\0');
+  MPI_Recv(text->data(), n, MPI_CHAR, st.MPI_SOURCE, tag, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+  *source = st.MPI_SOURCE;
+  return true;
+}
+
+std::string what_of(const std::exception& e) {
+  const std::string w = e.what();
+  return w.empty() ? "unknown error" : w;
+}
+
+// one line, then every rank stops (unfinished trials have no marker: a rerun redoes them)
+[[noreturn]] void abort_all(const std::string& what) {
+  std::fprintf(stderr, "ir2l sweep: %s\n", what.c_str());
+  std::fflush(stderr);
+  std::fflush(stdout);
+  MPI_Abort(MPI_COMM_WORLD, 2);
+  std::exit(2);
+}
+
+// rank 0's own worker: one job at a time on a thread (MPI stays on the main thread)
+class LocalWorker {
+ public:
+  ~LocalWorker() {
+    if (thread_.joinable()) thread_.join();
+  }
+  bool idle() const { return !thread_.joinable(); }
+  void start(const rl::SweepSession& session, const std::string& name) {
+    done_ = false;
+    error_.clear();
+    thread_ = std::thread([this, &session, name] {
+      try {
+        session.run_job(name);
+      } catch (const std::exception& e) {
+        error_ = what_of(e);
+      }
+      done_ = true;
+    });
+  }
+  // true once the running job has ended; its error ("" if none) in *error
+  bool finished(std::string* error) {
+    if (idle() || !done_) return false;
+    thread_.join();
+    *error = error_;
+    return true;
+  }
+
+ private:
+  std::thread thread_;
+  std::atomic<bool> done_{false};
+  std::string error_;
+};
+
+void run_master(const rl::SweepOptions& opt, int ranks) {
+  std::unique_ptr<rl::SweepSession> session;
+  try {
+    session = std::make_unique<rl::SweepSession>(opt);
+    if (opt.jobs > 0 && !opt.quiet)
+      std::printf("sweep: --mpi runs one job per rank; --jobs %d is not used\n", opt.jobs);
+    session->prepare(std::to_string(ranks) + " ranks x " + std::to_string(session->threads_per_trial()) + " threads");
+  } catch (const std::exception& e) {
+    abort_all(what_of(e));  // nothing was started; a refused DIR is untouched
+  }
+  const std::vector<rl::SweepSession::Job>& jobs = session->jobs();
+  std::vector<int> state(jobs.size(), 0);             // 0 waiting, 1 running, 2 done
+  std::vector<int> running(static_cast<std::size_t>(ranks), -1);  // the job each rank runs
+  bool phase1_done = true;
+  for (const auto& j : jobs) phase1_done = phase1_done && j.name != "phase1";
+  LocalWorker local;
+  std::size_t finished = 0;
+
+  auto next_ready = [&]() -> int {
+    for (std::size_t i = 0; i < jobs.size(); ++i)
+      if (state[i] == 0 && (!jobs[i].after_phase1 || phase1_done)) return static_cast<int>(i);
+    return -1;
+  };
+  auto on_report = [&](int rank, const std::string& error) {
+    const int j = running[static_cast<std::size_t>(rank)];
+    running[static_cast<std::size_t>(rank)] = -1;
+    const std::string& name = jobs[static_cast<std::size_t>(j)].name;
+    try {
+      if (!error.empty()) {
+        session->write_table();  // the trials finished so far
+        abort_all("sweep run " + name + " failed on rank " + std::to_string(rank) + ": " + error);
+      }
+      state[static_cast<std::size_t>(j)] = 2;
+      ++finished;
+      if (name == "phase1") phase1_done = true;
+      session->job_done(name);
+    } catch (const std::exception& e) {
+      abort_all(what_of(e));
+    }
+  };
+
+  while (finished < jobs.size()) {
+    bool event = false;
+    for (int r = 0; r < ranks; ++r) {
+      if (running[static_cast<std::size_t>(r)] >= 0) continue;
+      const int j = next_ready();
+      if (j < 0) break;
+      state[static_cast<std::size_t>(j)] = 1;
+      running[static_cast<std::size_t>(r)] = j;
+      if (r == 0)
+        local.start(*session, jobs[static_cast<std::size_t>(j)].name);
+      else
+        send_text(jobs[static_cast<std::size_t>(j)].name, r, kTagJob);
+      event = true;
+    }
+    std::string error;
+    int source = 0;
+    if (local.finished(&error)) {
+      on_report(0, error);
+      event = true;
+    }
+    while (try_receive(MPI_ANY_SOURCE, kTagReport, &error, &source)) {
+      on_report(source, error);
+      event = true;
+    }
+    if (!event) std::this_thread::sleep_for(kPoll);
+  }
+  for (int r = 1; r < ranks; ++r) send_text("", r, kTagJob);
+  try {
+    session->finish();
+  } catch (const std::exception& e) {
+    abort_all(what_of(e));
+  }
+}
+
+void run_worker(const rl::SweepOptions& opt) {
+  std::unique_ptr<rl::SweepSession> session;  // built at the first job: rank 0 has prepared DIR by then
+  for (;;) {
+    std::string name;
+    int source = 0;
+    while (!try_receive(0, kTagJob, &name, &source)) std::this_thread::sleep_for(kPoll);
+    if (name.empty()) return;
+    std::string error;
+    try {
+      if (!session) session = std::make_unique<rl::SweepSession>(opt);
+      session->run_job(name);
+    } catch (const std::exception& e) {
+      error = what_of(e);
+    }
+    send_text(error, 0, kTagReport);
+  }
+}
+
+}  // namespace
+
+bool run_sweep_mpi(const rl::SweepOptions& opt) {
+  int provided = 0;
+  MPI_Init_thread(nullptr, nullptr, MPI_THREAD_FUNNELED, &provided);
+  int rank = 0, ranks = 1;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  if (provided < MPI_THREAD_FUNNELED && rank == 0)
+    abort_all("--mpi: the MPI library does not provide MPI_THREAD_FUNNELED (rank 0 trains on a thread of its own)");
+  if (rank == 0) {
+    run_master(opt, ranks);
+  } else {
+    rl::SweepOptions quiet = opt;
+    quiet.quiet = true;
+    run_worker(quiet);
+  }
+  MPI_Finalize();
+  return rank == 0;
+}
+
+}  // namespace ir2l::apps

@@ -1,0 +1,237 @@
+// ir2l sweep through the binary at the sweep-smoke scale (2 x 2 grid, 1 seed): the MPI work queue
+// (`mpirun -np 2 ir2l sweep --mpi`, with a resume after a simulated kill) and --shard 1/2 + 2/2 +
+// --merge give the plain run's sweep.csv except wall_s; --mpi's flag errors and a failed job
+// (one line, every rank stopped, exit 2). The MPI tests skip only in a build without MPI.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+using Table = std::vector<std::vector<std::string>>;
+
+struct Result {
+  int code;
+  std::string out, err;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+int count_lines(const std::string& s) {
+  int n = 0;
+  for (char c : s) n += c == '\n';
+  return n;
+}
+
+Table parse_csv(const std::string& text) {
+  Table rows;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::string cur;
+    bool quoted = false;
+    for (std::size_t i = 0; i < line.size(); ++i) {
+      const char ch = line[i];
+      if (quoted) {
+        if (ch == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+          cur += '"';
+          ++i;
+        } else if (ch == '"') {
+          quoted = false;
+        } else {
+          cur += ch;
+        }
+      } else if (ch == '"') {
+        quoted = true;
+      } else if (ch == ',') {
+        cells.push_back(cur);
+        cur.clear();
+      } else {
+        cur += ch;
+      }
+    }
+    cells.push_back(cur);
+    rows.push_back(cells);
+  }
+  return rows;
+}
+
+// DIR/sweep.csv parsed, without the wall-time column (the only one that differs between two runs)
+Table table_without_wall(const fs::path& dir) {
+  Table t = parse_csv(slurp(dir / "sweep.csv"));
+  if (t.empty()) return t;
+  std::size_t wall = t[0].size();
+  for (std::size_t i = 0; i < t[0].size(); ++i)
+    if (t[0][i] == "wall_s") wall = i;
+  EXPECT_LT(wall, t[0].size()) << "no wall_s column in " << dir;
+  for (auto& r : t)
+    if (wall < r.size()) r.erase(r.begin() + static_cast<std::ptrdiff_t>(wall));
+  return t;
+}
+
+const std::string kSweep = std::string("sweep --preset ") + IR2L_SOURCE_DIR +
+                           "/data/experiments/sweep-smoke.toml --grid instinct.hazard_punishment=1,100 "
+                           "--grid instinct.activation_discount=0.1,0.3 --seeds 1";
+
+#ifdef IR2L_MPIEXEC
+// runs as root and in a bare chroot: no rsh/ssh launcher (plm isolated: this host only), shared
+// memory without the single-copy (ptrace) path, no core binding (ranks train on threads)
+const std::string kMpirun = std::string("OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 ") + IR2L_MPIEXEC +
+                            " -q --oversubscribe --bind-to none --mca plm isolated --mca btl self,vader "
+                            "--mca btl_vader_single_copy_mechanism none";
+#endif
+
+class SweepCli : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = new fs::path(fs::temp_directory_path() / ("ir2l_sweep_cli_test_" + std::to_string(::getpid())));
+    fs::remove_all(*root_);
+    fs::create_directories(*root_);
+    const Result r = run(kSweep + " --jobs 2 --out " + (*root_ / "plain").string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    ASSERT_EQ(parse_csv(slurp(*root_ / "plain" / "sweep.csv")).size(), 5u);  // header + 2x2 trials
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*root_);
+    delete root_;
+  }
+  static fs::path dir(const std::string& name) { return *root_ / name; }
+
+  // `prefix` runs the binary (e.g. under mpirun); stdout and stderr are captured
+  static Result run(const std::string& args, const std::string& prefix = "") {
+    static int n = 0;
+    const std::string k = std::to_string(n++);
+    const fs::path out = *root_ / ("stdout" + k + ".txt"), err = *root_ / ("stderr" + k + ".txt");
+    const std::string cmd =
+        prefix + (prefix.empty() ? "" : " ") + IR2L_BINARY + " " + args + " >" + out.string() + " 2>" + err.string();
+    const int status = std::system(cmd.c_str());
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
+  }
+#ifdef IR2L_MPIEXEC
+  static Result mpi(int ranks, const std::string& args) {
+    EXPECT_NE(std::string(IR2L_MPIEXEC), "") << "a build with MPI but no mpiexec (scripts/setup.sh installs openmpi-bin)";
+    return run(args, kMpirun + " -np " + std::to_string(ranks));
+  }
+#endif
+  static fs::path* root_;
+};
+fs::path* SweepCli::root_ = nullptr;
+
+TEST_F(SweepCli, ShardsAndMergeGiveThePlainTable) {
+  const std::string s1 = dir("shard1").string(), s2 = dir("shard2").string(), m = dir("merged").string();
+  ASSERT_EQ(run(kSweep + " --jobs 1 --shard 1/2 --out " + s1).code, 0);
+  ASSERT_EQ(run(kSweep + " --jobs 1 --shard 2/2 --out " + s2).code, 0);
+  EXPECT_EQ(parse_csv(slurp(fs::path(s1) / "sweep.csv")).size(), 3u);
+  const Result r = run("sweep --merge " + s1 + " " + s2 + " --out " + m);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(table_without_wall(m), table_without_wall(dir("plain")));
+}
+
+TEST_F(SweepCli, MpiFlagErrorsAreOneLineAndExit2) {
+  const fs::path out = dir("mpi_flags");
+  for (const auto& [flags, needle] : std::vector<std::pair<std::string, std::string>>{
+           {kSweep + " --mpi --shard 1/2 --out " + out.string(), "--mpi cannot be combined with --shard"},
+           {"sweep --mpi --merge " + dir("plain").string() + " --out " + out.string(),
+            "--mpi cannot be combined with --merge"}}) {
+    const Result r = run(flags);
+#ifdef IR2L_MPIEXEC
+    const std::string expected = needle;
+#else
+    const std::string expected = "built without MPI";
+#endif
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_EQ(count_lines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find(expected), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out));
+  }
+}
+
+#ifdef IR2L_MPIEXEC
+
+TEST_F(SweepCli, MpiWorkQueueGivesThePlainTableAndResumes) {
+  const fs::path d = dir("mpi");
+  // a kill after two trials ...
+  Result r = mpi(2, kSweep + " --mpi --max-trials 2 --out " + d.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("0 finished, 2 to run, 2 ranks x 1 threads"), std::string::npos) << r.out;
+  EXPECT_EQ(slurp(d / "sweep.json"), slurp(dir("plain") / "sweep.json"));
+  EXPECT_EQ(parse_csv(slurp(d / "sweep.csv")).size(), 3u);
+  std::map<std::string, fs::file_time_type> finished;
+  for (const auto& e : fs::directory_iterator(d / "trials"))
+    finished[e.path().filename().string()] = fs::last_write_time(e.path() / "trial.json");
+  ASSERT_EQ(finished.size(), 2u);
+  // ... and one killed half-way (a folder without its marker)
+  const fs::path half = d / "trials" / "instinct.hazard_punishment=100,instinct.activation_discount=0.3,seed=1";
+  ASSERT_FALSE(finished.count(half.filename().string()));
+  fs::create_directories(half / "phase2");
+  std::ofstream(half / "phase2" / "junk") << "x";
+  // the same command again: the finished trials are skipped, the others redone
+  r = mpi(2, kSweep + " --mpi --out " + d.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("2 finished, 2 to run"), std::string::npos) << r.out;
+  for (const auto& [name, t] : finished) EXPECT_EQ(fs::last_write_time(d / "trials" / name / "trial.json"), t) << name;
+  EXPECT_FALSE(fs::exists(half / "phase2" / "junk"));
+  EXPECT_TRUE(fs::exists(half / "trial.json"));
+  EXPECT_EQ(table_without_wall(d), table_without_wall(dir("plain")));
+  // three ranks on the finished folder: nothing to run; the plain command agrees
+  r = mpi(3, kSweep + " --mpi --out " + d.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("4 finished, 0 to run"), std::string::npos) << r.out;
+  r = run(kSweep + " --out " + d.string());
+  EXPECT_NE(r.out.find("4 finished, 0 to run"), std::string::npos) << r.out;
+}
+
+TEST_F(SweepCli, MpiBadInputIsOneLineFromRankZero) {
+  const fs::path out = dir("mpi_bad");
+  const Result r = mpi(2, kSweep + " --grid instinct.hazard_punishmnt=1,2 --mpi --out " + out.string());
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_EQ(count_lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("ir2l sweep: --grid: unknown key 'instinct.hazard_punishmnt'"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(SweepCli, MpiFailedJobStopsEveryRank) {
+  const fs::path d = dir("mpi_fail");
+  // the sweep's folder, then a file where rank 1's first job (the baseline) trains
+  ASSERT_EQ(run(kSweep + " --max-trials 0 --out " + d.string()).code, 0);
+  fs::remove_all(d / "baseline" / "seed1");
+  std::ofstream(d / "baseline" / "seed1") << "not a run folder";
+  const Result r = mpi(2, kSweep + " --mpi --out " + d.string());
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_EQ(count_lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("ir2l sweep: sweep run baseline/seed1 failed on rank 1: "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("not a run folder"), std::string::npos) << r.err;
+  // no half-written marker: a trial that got to finish has a whole one, and the table lists exactly those
+  std::size_t markers = 0;
+  for (const auto& e : fs::directory_iterator(d / "trials"))
+    if (fs::exists(e.path() / "trial.json")) {
+      ++markers;
+      EXPECT_TRUE(nlohmann::json::accept(slurp(e.path() / "trial.json"))) << e.path();
+    }
+  EXPECT_EQ(parse_csv(slurp(d / "sweep.csv")).size(), 1 + markers);
+}
+
+#else
+
+TEST_F(SweepCli, MpiWorkQueueGivesThePlainTableAndResumes) { GTEST_SKIP() << "this build has no MPI (IR2L_MPI=OFF)"; }
+
+#endif
+
+}  // namespace
