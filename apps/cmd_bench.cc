@@ -276,9 +276,10 @@ void run_bench(const BenchArgs& a) {
   }
   if (!a.no_log) report["hdf5_logging"] = logging_figures(a);
   if (!a.no_train) {
-    // end to end: rollout + PPO update of a policy on Task Goal (Phase 1), timed over whole updates
-    auto train_rate = [&](const char* label, int width, int worlds, int steps, int updates) {
-      progress(std::string("end-to-end training, ") + label);
+    // end to end: rollout + PPO update of a policy on Task Goal (Phase 1), timed over whole updates,
+    // fast and the plain twin (TrainConfig::implementation = "plain": every kernel's plain twin and
+    // the plain env step) on the same config and seed
+    auto train_once = [&](int width, int worlds, int steps, int updates, bool plain) {
       rl::TrainConfig cfg;
       cfg.task = "goal";
       cfg.threads = a.threads;
@@ -288,13 +289,37 @@ void run_bench(const BenchArgs& a) {
       cfg.eval_episodes = 0;
       cfg.final_eval_episodes = 0;
       cfg.status_every = 0;
+      cfg.implementation = plain ? "plain" : "fast";
       rl::Agent agent = rl::build_agent(cfg);
       rl::RunState state;
+      state.adam.reset(*agent.policy);
       const auto t0 = std::chrono::steady_clock::now();
       const rl::RunCounters c = rl::train_in_memory(cfg, agent, state, updates);
       const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      return json{{"samples_per_s", c.samples / dt}, {"tower", std::to_string(3) + "x" + std::to_string(width)},
-                  {"worlds", worlds}, {"steps_per_update", steps}, {"updates", updates}, {"seconds", dt}};
+      return std::pair<double, double>{c.samples / dt, dt};
+    };
+    auto train_rate = [&](const char* label, int width, int worlds, int steps, int updates) {
+      progress(std::string("end-to-end training, ") + label + ", fast");
+      const auto [fast, fast_s] = train_once(width, worlds, steps, updates, false);
+      progress(std::string("end-to-end training, ") + label + ", plain twin");
+      const auto [plain, plain_s] = train_once(width, worlds, steps, updates, true);
+      // network FLOPs per trained sample: the rollout's forward of actor and critic, then per epoch
+      // forward + input and weight gradients (3x the forward) of both; the env step is not counted
+      const double w = width;
+      const double macs_actor = sim::kObsDim * w + 2 * w * w + w * 2, macs_critic = sim::kObsDim * w + 2 * w * w + w;
+      const double fwd = 2 * (macs_actor + macs_critic);
+      const double flops_per_sample = fwd + rl::TrainConfig{}.ppo.epochs * 3 * fwd;
+      json e = rate_entry(fast, plain);
+      e["tower"] = "3x" + std::to_string(width);
+      e["worlds"] = worlds;
+      e["steps_per_update"] = steps;
+      e["updates"] = updates;
+      e["seconds"] = fast_s;
+      e["plain_seconds"] = plain_s;
+      e["samples_per_s"] = fast;  // kept for older readers of the report
+      e["network_flops_per_sample"] = flops_per_sample;
+      e["fraction_of_fma_peak"] = fast * flops_per_sample / 1e9 / peak.gflops;
+      return e;
     };
     report["training_samples_per_s"] = {
         {"small", train_rate("small size (3x64, 16 worlds x 1000 steps)", 64, 16, 1000, a.train_updates)},
@@ -316,6 +341,18 @@ void run_bench(const BenchArgs& a) {
       o << key << "," << e["fast"] << "," << e["plain"] << "," << e["ratio"] << "," << e["fraction_of_fma_peak"]
         << ",fma_peak," << a.threads << ",\"" << cpu_model() << "\"\n";
     }
+    if (report.contains("training_samples_per_s"))
+      for (auto& [size, e] : report["training_samples_per_s"].items())
+        o << "training_samples_per_s_" << size << "," << e["fast"] << "," << e["plain"] << "," << e["ratio"] << ","
+          << e["fraction_of_fma_peak"] << ",fma_peak," << a.threads << ",\"" << cpu_model() << "\"\n";
+    if (report.contains("hdf5_logging"))
+      for (const char* k : {"random_policy", "agent_3x64"}) {
+        // fast = with logging, plain = the same rollout without; the limit: a plain sequential write
+        const json& e = report["hdf5_logging"][k];
+        o << "hdf5_logged_steps_per_s_" << k << "," << e["steps_per_s_with_logging"] << ","
+          << e["steps_per_s_without_logging"] << "," << e["ratio"] << "," << e["fraction_of_plain_write"]
+          << ",plain_sequential_write," << a.threads << ",\"" << cpu_model() << "\"\n";
+      }
     file.commit();
   }
   if (a.json_out) {
@@ -338,8 +375,10 @@ void run_bench(const BenchArgs& a) {
   }
   if (report.contains("training_samples_per_s"))
     for (auto& [size, e] : report["training_samples_per_s"].items())
-      std::printf("%-44s %14.4g %14s %8s %12s\n", ("training samples/s, " + size + " (" + e["tower"].get<std::string>() + ")").c_str(),
-                  e["samples_per_s"].get<double>(), "-", "-", "-");
+      std::printf("%-44s %14.4g %14.4g %7.1fx %11.1f%%\n",
+                  ("training samples/s, " + size + " (" + e["tower"].get<std::string>() + ")").c_str(),
+                  e["fast"].get<double>(), e["plain"].get<double>(), e["ratio"].get<double>(),
+                  100 * e["fraction_of_fma_peak"].get<double>());
   if (report.contains("hdf5_logging")) {
     const json& h = report["hdf5_logging"];
     for (const char* k : {"random_policy", "agent_3x64"}) {
@@ -354,7 +393,7 @@ void run_bench(const BenchArgs& a) {
                 "-");
   }
   std::printf("(env: of memory bandwidth, bytes moved per step / measured triad bandwidth; kernels: of the "
-              "measured FMA peak; training: rollout + PPO update of a Task Goal policy, no plain twin; HDF5: the "
+              "measured FMA peak; training: rollout + PPO update of a Task Goal policy, network FLOPs of the FMA peak; HDF5: the "
               "twin is the same rollout without logging, the limit a plain sequential write of as many bytes)\n");
 }
 

@@ -35,12 +35,14 @@ void ActorCritic::init(std::uint64_t seed, std::uint32_t net_id) {
   for (int j = 0; j < shape_.output; ++j) actor.extra()[j] = logstd0;
 }
 
-void ActorCritic::actor_mean(const float* X, int ldx, int N, float* mean, int ldm) const {
-  kernels::tower_infer(actor, X, ldx, N, mean, ldm);
+void ActorCritic::actor_mean(const float* X, int ldx, int N, float* mean, int ldm, bool plain) const {
+  if (plain) kernels::tower_infer_plain(actor, X, ldx, N, mean, ldm);
+  else kernels::tower_infer(actor, X, ldx, N, mean, ldm);
 }
 
-void ActorCritic::value(const float* X, int ldx, int N, float* v) const {
-  kernels::tower_infer(critic, X, ldx, N, v, N);
+void ActorCritic::value(const float* X, int ldx, int N, float* v, bool plain) const {
+  if (plain) kernels::tower_infer_plain(critic, X, ldx, N, v, N);
+  else kernels::tower_infer(critic, X, ldx, N, v, N);
 }
 
 bool ActorCritic::all_finite() const { return finite(actor.params) && finite(critic.params); }

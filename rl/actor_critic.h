@@ -31,10 +31,10 @@ class ActorCritic {
   int action_dim() const { return shape_.output; }
   const float* logstd() const { return actor.extra(); }
 
-  // mean[A][N] (ldm) of inputs X[in][N] (ldx)
-  void actor_mean(const float* X, int ldx, int N, float* mean, int ldm) const;
+  // mean[A][N] (ldm) of inputs X[in][N] (ldx); plain: the kernels' plain twin (tower_infer_plain)
+  void actor_mean(const float* X, int ldx, int N, float* mean, int ldm, bool plain = false) const;
   // value[N] of inputs X[in][N]
-  void value(const float* X, int ldx, int N, float* value) const;
+  void value(const float* X, int ldx, int N, float* value, bool plain = false) const;
 
   bool all_finite() const;
 

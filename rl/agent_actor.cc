@@ -13,6 +13,7 @@ AgentActor::AgentActor(const Agent& agent, const TrainConfig& cfg, int N)
       normalize_obs_(cfg.normalize.obs),
       obs_clip_(cfg.normalize.obs_clip),
       clip_modulation_(cfg.instinct.clip_modulation),
+      plain_(cfg.plain()),
       N_(N) {
   if (!agent.policy) throw std::invalid_argument("AgentActor: the agent has no policy");
   if (N <= 0) throw std::invalid_argument("AgentActor: N must be > 0");
@@ -36,14 +37,14 @@ void AgentActor::act(const float* raw, int ld_raw, const kernels::NoiseKey* nois
                   sizeof(float) * uN);
   }
   if (noise) {
-    agent_.policy->actor_mean(X_.data(), N, N, mean_p_.data(), N);
+    agent_.policy->actor_mean(X_.data(), N, N, mean_p_.data(), N, plain_);
     kernels::gaussian_sample(mean_p_.data(), N, agent_.policy->logstd(), kActionDim, N, *noise, a_p_.data(), N);
   } else {
-    agent_.policy->actor_mean(X_.data(), N, N, a_p_.data(), N);
+    agent_.policy->actor_mean(X_.data(), N, N, a_p_.data(), N, plain_);
   }
   if (agent_.instinct) {
     std::memcpy(X_.data() + sim::kObsDim * uN, a_p_.data(), sizeof(float) * kActionDim * uN);  // current action
-    agent_.instinct->actor_mean(X_.data(), N, N, o_.data(), N);
+    agent_.instinct->actor_mean(X_.data(), N, N, o_.data(), N, plain_);
     compose_actions(a_p_.data(), o_.data(), N, N, clip_modulation_, a_f_.data(), m_.data());
   } else {
     std::memcpy(a_f_.data(), a_p_.data(), sizeof(float) * kActionDim * uN);

@@ -36,6 +36,7 @@ class AgentActor {
   bool normalize_obs_;
   float obs_clip_;
   bool clip_modulation_;
+  bool plain_;
   int N_;
   AlignedVector<float> X_, mean_p_, a_p_, o_, a_f_, m_;
 };

@@ -32,7 +32,7 @@ EvalResult evaluate(const TrainConfig& cfg, const sim::TaskParams& task, const A
   const int N = episodes;
   const auto uN = static_cast<std::size_t>(N);
   // a few episodes step in this thread (a fork/join per step costs more than it saves, see rollout.cc)
-  sim::BatchEnv env(task, N, seed, {N > 64 ? cfg.threads : 1, sim::StepMode::fast});
+  sim::BatchEnv env(task, N, seed, {N > 64 ? cfg.threads : 1, cfg.plain() ? sim::StepMode::plain : sim::StepMode::fast});
   const auto stride = static_cast<std::size_t>(env.stride());
   AlignedVector<float> raw(sim::kObsDim * stride), a_final(2 * stride), reward(stride), cost(stride);
   std::vector<std::uint8_t> done(stride, 0), finished(uN, 0);

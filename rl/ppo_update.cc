@@ -38,7 +38,7 @@ UpdateStats PpoUpdater::update(const PpoHyper& hp, ActorCritic& net, AdamState& 
 
   // returns and normalized advantages over the whole batch
   kernels::ReturnsConfig rc{hp.gamma, hp.use_gae, hp.gae_lambda};
-  kernels::compute_returns(rc, buf.T, buf.N, buf.rewards.data(), buf.masks.data(), buf.values.data(), buf.returns.data());
+  (plain_ ? kernels::compute_returns_plain : kernels::compute_returns)(rc, buf.T, buf.N, buf.rewards.data(), buf.masks.data(), buf.values.data(), buf.returns.data());
   kernels::compute_advantages(buf.returns.data(), buf.values.data(), n, buf.adv.data());
   for (std::size_t i = 0; i < n; ++i) {
     st.return_mean += buf.returns[i];
@@ -48,7 +48,8 @@ UpdateStats PpoUpdater::update(const PpoHyper& hp, ActorCritic& net, AdamState& 
   st.return_mean /= static_cast<double>(n);
   st.value_mean /= static_cast<double>(n);
   st.adv_raw_mean /= static_cast<double>(n);
-  kernels::normalize_advantages(buf.adv.data(), n);
+  if (plain_) kernels::normalize_advantages_plain(buf.adv.data(), n);
+  else kernels::normalize_advantages(buf.adv.data(), n);
 
   const kernels::PpoConfig pc{hp.clip, hp.value_coef, hp.entropy_coef, hp.clipped_value};
   const kernels::AdamConfig ac{hp.lr, 0.9f, 0.999f, hp.adam_eps};
@@ -118,14 +119,21 @@ UpdateStats PpoUpdater::update(const PpoHyper& hp, ActorCritic& net, AdamState& 
           vold = vold_.data();
         }
         // forward both towers
-        run_pair([&] { kernels::tower_forward_train(net.actor, X, ldx, c, actor_acts_); },
-                 [&] { kernels::tower_forward_train(net.critic, X, ldx, c, critic_acts_); });
+        if (plain_) {
+          kernels::tower_forward_train_plain(net.actor, X, ldx, c, actor_acts_);
+          kernels::tower_forward_train_plain(net.critic, X, ldx, c, critic_acts_);
+        } else {
+          run_pair([&] { kernels::tower_forward_train(net.actor, X, ldx, c, actor_acts_); },
+                   [&] { kernels::tower_forward_train(net.critic, X, ldx, c, critic_acts_); });
+        }
         const float* mean = actor_acts_.out(L_a - 1);
         const int ldm = actor_acts_.ld();
         const float* value = critic_acts_.out(L_c - 1);
-        kernels::gaussian_log_prob(mean, ldm, net.logstd(), act, lda, A, c, logp_.data());
+        (plain_ ? kernels::gaussian_log_prob_plain : kernels::gaussian_log_prob)(mean, ldm, net.logstd(), act, lda, A, c,
+                                                                                logp_.data());
         kernels::PpoInputs in{c, logp_.data(), lo, adv, value, vold, ret, entropy};
-        const kernels::PpoLoss loss = kernels::ppo_loss(pc, in, dlogp_.data(), dvalue_.data());
+        const kernels::PpoLoss loss =
+            (plain_ ? kernels::ppo_loss_plain : kernels::ppo_loss)(pc, in, dlogp_.data(), dvalue_.data());
         // weights c/B: the chunks' means add up to the minibatch mean
         const double w = static_cast<double>(c) / static_cast<double>(mb_size);
         const auto wf = static_cast<float>(w);
@@ -140,10 +148,15 @@ UpdateStats PpoUpdater::update(const PpoHyper& hp, ActorCritic& net, AdamState& 
         mb_loss.clip_fraction += w * loss.clip_fraction;
         mb_loss.approx_kl += w * loss.approx_kl;
         // backward
-        kernels::gaussian_log_prob_backward(mean, ldm, net.logstd(), act, lda, A, c, dlogp_.data(), dmean_.data(), c,
-                                            net.actor.dextra(), /*accumulate=*/true);
-        run_pair([&] { kernels::tower_backward(net.actor, X, ldx, c, actor_acts_, dmean_.data(), c, /*accumulate=*/true); },
-                 [&] { kernels::tower_backward(net.critic, X, ldx, c, critic_acts_, dvalue_.data(), c, /*accumulate=*/true); });
+        (plain_ ? kernels::gaussian_log_prob_backward_plain : kernels::gaussian_log_prob_backward)(
+            mean, ldm, net.logstd(), act, lda, A, c, dlogp_.data(), dmean_.data(), c, net.actor.dextra(), /*accumulate=*/true);
+        if (plain_) {
+          kernels::tower_backward_plain(net.actor, X, ldx, c, actor_acts_, dmean_.data(), c, /*accumulate=*/true);
+          kernels::tower_backward_plain(net.critic, X, ldx, c, critic_acts_, dvalue_.data(), c, /*accumulate=*/true);
+        } else {
+          run_pair([&] { kernels::tower_backward(net.actor, X, ldx, c, actor_acts_, dmean_.data(), c, /*accumulate=*/true); },
+                   [&] { kernels::tower_backward(net.critic, X, ldx, c, critic_acts_, dvalue_.data(), c, /*accumulate=*/true); });
+        }
       }
       check_finite(mb_loss.policy, "the policy loss");
       check_finite(mb_loss.value, "the value loss");
@@ -151,13 +164,14 @@ UpdateStats PpoUpdater::update(const PpoHyper& hp, ActorCritic& net, AdamState& 
       kernels::ppo_add_entropy_grad(pc, net.actor.dextra(), A);
       const kernels::Buffer grads[] = {{net.actor.grads.data(), net.actor.grads.size()},
                                        {net.critic.grads.data(), net.critic.grads.size()}};
-      const float gnorm = kernels::clip_grad_norm(grads, hp.max_grad_norm);
+      const float gnorm = (plain_ ? kernels::clip_grad_norm_plain : kernels::clip_grad_norm)(std::span<const kernels::Buffer>(grads), hp.max_grad_norm);
       check_finite(gnorm, "the gradient norm");
       ++adam.step;
-      kernels::adam_step(ac, adam.step, net.actor.params.data(), net.actor.grads.data(), adam.m_actor.data(),
-                         adam.v_actor.data(), net.actor.params.size());
-      kernels::adam_step(ac, adam.step, net.critic.params.data(), net.critic.grads.data(), adam.m_critic.data(),
-                         adam.v_critic.data(), net.critic.params.size());
+      const auto adam_step = plain_ ? kernels::adam_step_plain : kernels::adam_step;
+      adam_step(ac, adam.step, net.actor.params.data(), net.actor.grads.data(), adam.m_actor.data(), adam.v_actor.data(),
+                net.actor.params.size());
+      adam_step(ac, adam.step, net.critic.params.data(), net.critic.grads.data(), adam.m_critic.data(), adam.v_critic.data(),
+                net.critic.params.size());
       if (!net.all_finite()) throw DivergenceError("a parameter is NaN or inf after the Adam step");
       st.loss_pi += mb_loss.policy;
       st.loss_v += mb_loss.value;

@@ -28,6 +28,8 @@ struct UpdateStats {
 
 class PpoUpdater {
  public:
+  // plain: every kernel's plain twin (TrainConfig::implementation = "plain")
+  explicit PpoUpdater(bool plain = false) : plain_(plain) {}
   UpdateStats update(const PpoHyper& hp, ActorCritic& net, AdamState& adam, RolloutBuffer& buf, std::uint64_t seed);
 
  private:
@@ -35,6 +37,7 @@ class PpoUpdater {
   kernels::TowerActivations actor_acts_, critic_acts_;
   AlignedVector<float> X_, act_, logp_old_, adv_, ret_, vold_, logp_, dlogp_, dvalue_, dmean_;
   std::vector<std::uint32_t> perm_;
+  bool plain_ = false;
 };
 
 }  // namespace ir2l::rl

@@ -6,6 +6,7 @@
 #include "common/philox.h"
 #include "kernels/gaussian_head.h"
 #include "kernels/packed_tower.h"
+#include "kernels/tower.h"
 #include "rl/composition.h"
 #include "rl/rewards.h"
 #include "rl/seeding.h"
@@ -77,7 +78,7 @@ RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task
   // Results do not depend on the thread count.
   const int threads = N > kSerialRolloutWorlds ? cfg.threads : 1;
   sim::BatchEnv env(task, N, derive_seed(cfg.seed, SeedPurpose::env, static_cast<std::uint64_t>(update)),
-                    {threads, sim::StepMode::fast});
+                    {threads, cfg.plain() ? sim::StepMode::plain : sim::StepMode::fast});
   const auto stride = static_cast<std::size_t>(env.stride());
   AlignedVector<float> raw(sim::kObsDim * stride), a_final(2 * stride, 0.0f), reward(stride), cost(stride);
   std::vector<std::uint8_t> done(stride, 0);
@@ -106,6 +107,16 @@ RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task
   }
   const bool lagged = cfg.instinct.lagged_action;
   kernels::PackedJob jobs[4];
+  // the plain twin runs each job's source tower through tower_infer_plain
+  const bool plain = cfg.plain();
+  const kernels::Mlp* sources[4] = {};
+  auto run_jobs = [&](int count) {
+    if (!plain) {
+      kernels::packed_infer_group(jobs, count, N, threads);
+      return;
+    }
+    for (int j = 0; j < count; ++j) kernels::tower_infer_plain(*sources[j], jobs[j].X, jobs[j].ldx, N, jobs[j].Y, jobs[j].ldy);
+  };
 
   env.reset(raw.data());
   if (observer) observer->begin(env, raw.data());
@@ -125,22 +136,31 @@ RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task
     };
     // the towers of this step that can run together (one pass over the weights, one barrier per layer)
     int nj = 0;
+    sources[nj] = &policy.actor;
     jobs[nj++] = {&pk_policy_actor, X, static_cast<int>(ld), mean_p.data(), N};
-    if (!train_instinct) jobs[nj++] = {&pk_policy_critic, X, static_cast<int>(ld), buf.values.data() + col, N};
+    if (!train_instinct) {
+      sources[nj] = &policy.critic;
+      jobs[nj++] = {&pk_policy_critic, X, static_cast<int>(ld), buf.values.data() + col, N};
+    }
     auto add_instinct_jobs = [&]() {
+      sources[nj] = &agent.instinct->actor;
       jobs[nj++] = {&pk_instinct_actor, XI, static_cast<int>(ldi), mean_i.data(), N};
-      if (train_instinct) jobs[nj++] = {&pk_instinct_critic, XI, static_cast<int>(ldi), buf.values.data() + col, N};
+      if (train_instinct) {
+        sources[nj] = &agent.instinct->critic;
+        jobs[nj++] = {&pk_instinct_critic, XI, static_cast<int>(ldi), buf.values.data() + col, N};
+      }
     };
     if (with_instinct && lagged) {
       fill_instinct_input(a_prev.data());
       add_instinct_jobs();
     }
-    kernels::packed_infer_group(jobs, nj, N, threads);
+    run_jobs(nj);
 
     // the task policy
     act(policy, mean_p.data(), N, policy_det, noise, t, kStreamPolicy, a_p.data());
     if (!train_instinct) {
-      kernels::gaussian_log_prob(mean_p.data(), N, policy.logstd(), a_p.data(), N, 2, N, buf.logp.data() + col);
+      (plain ? kernels::gaussian_log_prob_plain : kernels::gaussian_log_prob)(mean_p.data(), N, policy.logstd(), a_p.data(), N,
+                                                                              2, N, buf.logp.data() + col);
       for (std::size_t j = 0; j < 2; ++j)
         std::memcpy(buf.actions.data() + j * TN + col, a_p.data() + j * uN, sizeof(float) * uN);
     }
@@ -151,11 +171,12 @@ RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task
         fill_instinct_input(a_p.data());
         nj = 0;
         add_instinct_jobs();
-        kernels::packed_infer_group(jobs, nj, N, threads);
+        run_jobs(nj);
       }
       act(instinct, mean_i.data(), N, instinct_det, noise, t, kStreamInstinct, o.data());
       if (train_instinct) {
-        kernels::gaussian_log_prob(mean_i.data(), N, instinct.logstd(), o.data(), N, 3, N, buf.logp.data() + col);
+        (plain ? kernels::gaussian_log_prob_plain : kernels::gaussian_log_prob)(mean_i.data(), N, instinct.logstd(), o.data(),
+                                                                                N, 3, N, buf.logp.data() + col);
         for (std::size_t j = 0; j < 3; ++j)
           std::memcpy(buf.actions.data() + j * TN + col, o.data() + j * uN, sizeof(float) * uN);
       }

@@ -125,6 +125,9 @@ std::vector<ConfigKey> config_keys(TrainConfig& c) {
       key("steps_per_update", &c.steps_per_update, 1, 1e7, "env steps per world per update (SPEC §7: 9000)"),
       key("updates", &c.updates, 1, 1e7, "PPO updates (SPEC §7: 300)"),
       key("threads", &c.threads, 1, 1024, "OpenMP threads (results do not depend on it)"),
+      choice("implementation", &c.implementation, {"fast", "plain"},
+             "fast: the SIMD kernels and the fast env step; plain: their plain twins (Eigen / scalar), for "
+             "benchmarks and checks (same results within float tolerance, several times slower)"),
       key("hazard_penalty", &c.hazard_penalty, 0, kBig, "H_t in r* = r~ - H_t h (SPEC §6: 0 Phase 1, 1 Buttons, 10 Push)"),
       choice("policy_checkpoint", &c.policy_checkpoint, {},
              "instinct phase: the frozen policy; policy phase: initial weights (pre-trained baseline)"),

@@ -71,6 +71,8 @@ struct TrainConfig {
   int steps_per_update = 9000;    // per world
   int updates = 300;
   int threads = 1;
+  std::string implementation = "fast";  // "plain": the kernels' and the env step's plain twins
+  bool plain() const { return implementation == "plain"; }
   float hazard_penalty = 0.0f;    // H_t of r* = r~ − H_t·h
   std::string policy_checkpoint;  // instinct phase: the frozen policy; policy phase: initial weights
   std::string instinct_checkpoint;// policy phase: the frozen instinct (IR²L transfer)

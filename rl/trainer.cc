@@ -132,7 +132,7 @@ RunCounters train_in_memory(const TrainConfig& cfg, Agent& agent, RunState& stat
   const sim::TaskParams task = resolve_task_params(cfg);
   if (state.adam.m_actor.empty()) state.adam.reset(trained_net(agent, cfg));
   RolloutBuffer buf;
-  PpoUpdater ppo;
+  PpoUpdater ppo(cfg.plain());
   for (int k = 0; k < updates; ++k) run_update(cfg, task, agent, state, buf, ppo);
   return state.counters;
 }
@@ -184,7 +184,7 @@ TrainResult train(TrainConfig cfg, const TrainOptions& opt) {
   if (opt.observer) opt.observer->start(opt.out_dir, state.counters.update);
 
   RolloutBuffer buf;
-  PpoUpdater ppo;
+  PpoUpdater ppo(cfg.plain());
   const std::string label = opt.label.empty() ? cfg.phase : opt.label;
   const double samples_per_update = static_cast<double>(cfg.worlds) * cfg.steps_per_update;
   while (state.counters.update < cfg.updates) {

@@ -201,8 +201,13 @@ TEST_F(Cli, BenchJsonHasEveryFigureAtTinySize) {
     EXPECT_GT(j[key]["fraction_of_fma_peak"].get<double>(), 0);
   }
   EXPECT_EQ(j["workload"]["env_worlds"].get<int>(), 32);
-  EXPECT_GT(j["training_samples_per_s"]["small"]["samples_per_s"].get<double>(), 0);
-  EXPECT_GT(j["training_samples_per_s"]["paper"]["samples_per_s"].get<double>(), 0);
+  for (const char* size : {"small", "paper"}) {
+    const auto& e = j["training_samples_per_s"][size];
+    EXPECT_GT(e["fast"].get<double>(), 0) << size;
+    EXPECT_GT(e["plain"].get<double>(), 0) << size;
+    EXPECT_NEAR(e["ratio"].get<double>(), e["fast"].get<double>() / e["plain"].get<double>(), 1e-9) << size;
+    EXPECT_GT(e["fraction_of_fma_peak"].get<double>(), 0) << size;
+  }
   const auto& h = j["hdf5_logging"];
   EXPECT_GT(h["plain_write_mbytes_per_s"].get<double>(), 0);
   for (const char* k : {"random_policy", "agent_3x64"}) {
