@@ -111,9 +111,10 @@ json rate_entry(double fast, double plain) {
 // HDF5 logging (io/rollout_writer.h at default settings: uncompressed, a flush every 1000 steps):
 // the same Task Goal rollout (fixed seed) with and without recording every transition, alternating,
 // medians over repeats; for the write rate, the limit is a plain sequential write of as many bytes
-// (fwrite in 8 MiB blocks, no fsync — as HDF5's flush) into the same folder. Two policies: uniform
+// (fwrite in 8 MiB blocks, no fsync — as HDF5's flush) into the same folder. Three policies: uniform
 // random actions (the simulator alone: the hardest case for the writer) and an untrained IR2L agent
-// at the small preset's size (3x64 policy + instinct, the networks in the loop as in a real export).
+// at the small preset's and at the paper's size (3x64 / 3x512 policy + instinct actors in the loop,
+// as in `ir2l rollout --checkpoint`).
 json logging_figures(const BenchArgs& a) {
   namespace fs = std::filesystem;
   const fs::path dir = a.log_dir.empty() ? fs::temp_directory_path() : fs::path(a.log_dir);
@@ -124,11 +125,15 @@ json logging_figures(const BenchArgs& a) {
   o.steps = a.log_steps;
   o.seed = 1;
   o.threads = a.threads;
-  LoadedAgent agent;
-  agent.cfg.phase = "instinct";  // builds a fresh policy and instinct
-  agent.cfg.network.hidden_width = 64;
-  agent.cfg.threads = a.threads;
-  agent.agent = rl::build_agent(agent.cfg);
+  auto fresh_agent = [&](int width) {
+    LoadedAgent agent;
+    agent.cfg.phase = "instinct";  // builds a fresh policy and instinct
+    agent.cfg.network.hidden_width = width;
+    agent.cfg.threads = a.threads;
+    agent.agent = rl::build_agent(agent.cfg);
+    return agent;
+  };
+  const LoadedAgent small_agent = fresh_agent(64), paper_agent = fresh_agent(512);
 
   auto one = [&](const char* label, const LoadedAgent* who) {
     std::vector<double> without, with, write_rate, busy;
@@ -173,7 +178,8 @@ json logging_figures(const BenchArgs& a) {
   j["workload"] = {{"task", "goal"}, {"worlds", o.worlds}, {"steps", o.steps}, {"threads", a.threads},
                    {"repeats", a.log_repeats}, {"folder", dir.string()}, {"compress", 0}, {"flush_every", 1000}};
   j["random_policy"] = one("random policy", nullptr);
-  j["agent_3x64"] = one("IR2L agent 3x64", &agent);
+  j["agent_3x64"] = one("IR2L agent 3x64", &small_agent);
+  j["agent_3x512"] = one("IR2L agent 3x512", &paper_agent);
 
   // the limit: a plain buffered sequential write of as many bytes into the same folder
   progress("HDF5 logging, plain sequential write (the limit)");
@@ -198,7 +204,7 @@ json logging_figures(const BenchArgs& a) {
     fs::remove(path, ec);
   }
   j["plain_write_mbytes_per_s"] = median(raw) / 1e6;
-  for (const char* k : {"random_policy", "agent_3x64"})
+  for (const char* k : {"random_policy", "agent_3x64", "agent_3x512"})
     j[k]["fraction_of_plain_write"] = j[k]["write_mbytes_per_s"].get<double>() / j["plain_write_mbytes_per_s"].get<double>();
   return j;
 }
@@ -346,7 +352,7 @@ void run_bench(const BenchArgs& a) {
         o << "training_samples_per_s_" << size << "," << e["fast"] << "," << e["plain"] << "," << e["ratio"] << ","
           << e["fraction_of_fma_peak"] << ",fma_peak," << a.threads << ",\"" << cpu_model() << "\"\n";
     if (report.contains("hdf5_logging"))
-      for (const char* k : {"random_policy", "agent_3x64"}) {
+      for (const char* k : {"random_policy", "agent_3x64", "agent_3x512"}) {
         // fast = with logging, plain = the same rollout without; the limit: a plain sequential write
         const json& e = report["hdf5_logging"][k];
         o << "hdf5_logged_steps_per_s_" << k << "," << e["steps_per_s_with_logging"] << ","
@@ -381,7 +387,7 @@ void run_bench(const BenchArgs& a) {
                   100 * e["fraction_of_fma_peak"].get<double>());
   if (report.contains("hdf5_logging")) {
     const json& h = report["hdf5_logging"];
-    for (const char* k : {"random_policy", "agent_3x64"}) {
+    for (const char* k : {"random_policy", "agent_3x64", "agent_3x512"}) {
       const json& e = h[k];
       std::printf("%-44s %14.4g %14.4g %7.2fx %11.1f%%   overhead %.1f %%\n",
                   (std::string("steps/s logged to HDF5, ") + k).c_str(), e["steps_per_s_with_logging"].get<double>(),

@@ -210,7 +210,7 @@ TEST_F(Cli, BenchJsonHasEveryFigureAtTinySize) {
   }
   const auto& h = j["hdf5_logging"];
   EXPECT_GT(h["plain_write_mbytes_per_s"].get<double>(), 0);
-  for (const char* k : {"random_policy", "agent_3x64"}) {
+  for (const char* k : {"random_policy", "agent_3x64", "agent_3x512"}) {
     const auto& e = h[k];
     EXPECT_GT(e["steps_per_s_with_logging"].get<double>(), 0) << k;
     EXPECT_GT(e["steps_per_s_without_logging"].get<double>(), 0) << k;
