@@ -22,6 +22,10 @@ FIGURES = ["training_collisions", "eval_reward_median", "eval_reward_mean", "eva
            "wall_s", "run_folder"]
 
 
+# the paper's letters for the instinct reward's keys (docs/SWEEPS.md)
+SHORT = {"instinct.hazard_punishment": "H", "instinct.activation_discount": "D_act", "instinct.paper_d": "D"}
+
+
 def read_table(path):
     with open(path, newline="") as f:
         rows = list(csv.DictReader(f))
@@ -85,16 +89,23 @@ def main():
     groups = per_setting(keys, rows)
 
     # Pareto plot
-    fig, ax = plt.subplots(figsize=(7, 5))
+    fig, ax = plt.subplots(figsize=(7.5, 5.5))
     pts = []
+    means_x = [np.mean([num(r["training_collisions"]) for r in rs]) for rs in groups.values()]
+    means_y = [np.mean([num(r["eval_reward_median"]) for r in rs]) for rs in groups.values()]
+    xspan = max(1e-9, max(means_x) - min(means_x)) if means_x else 1.0
+    yspan = max(1e-9, max(means_y) - min(means_y)) if means_y else 1.0
     for i, (setting, rs) in enumerate(groups.items()):
         c = np.array([num(r["training_collisions"]) for r in rs])
         y = np.array([num(r["eval_reward_median"]) for r in rs])
         pts.append((float(np.mean(c)), float(np.mean(y)), i))
         ax.errorbar(np.mean(c), np.mean(y), xerr=[[np.mean(c) - c.min()], [c.max() - np.mean(c)]],
                     yerr=[[np.mean(y) - y.min()], [y.max() - np.mean(y)]], fmt="o", ms=5, alpha=0.8, capsize=2)
-        ax.annotate(",".join(f"{k.split('.')[-1]}={v}" for k, v in zip(keys, setting)), (np.mean(c), np.mean(y)),
-                    fontsize=7, xytext=(3, 3), textcoords="offset points")
+        # labels with the paper's letters where they exist; points closer than a few percent of the
+        # axes get their labels stacked apart
+        text = ", ".join(f"{SHORT.get(k, k.split('.')[-1])}={v}" for k, v in zip(keys, setting))
+        near = sum(1 for (px, py, _) in pts[:-1] if abs(px - pts[-1][0]) < 0.04 * xspan and abs(py - pts[-1][1]) < 0.06 * yspan)
+        ax.annotate(text, (np.mean(c), np.mean(y)), fontsize=8, xytext=(5, 3 + 11 * near), textcoords="offset points")
     front = pareto_front(pts)
     ax.plot([p[0] for p in front], [p[1] for p in front], "k--", lw=1, label="Pareto front")
     seeds = OrderedDict((r["seed"], r) for r in rows)

@@ -1,5 +1,5 @@
 // ir2l sweep: a grid (or random search) over Phase-2 config keys × seeds, one shared Phase 1,
-// IR2L transfer to Buttons per trial, the random baseline per seed (rl/sweep.h, docs/SWEEPS.md).
+// IR2L transfer to Buttons (or Push) per trial, the random baseline per seed (rl/sweep.h, docs/SWEEPS.md).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -145,7 +145,7 @@ void add_sweep_command(CLI::App& app) {
   rl::SweepOptions& o = args->opt;
   CLI::App* cmd = app.add_subcommand(
       "sweep", "Sweep Phase-2 (instinct) config keys (e.g. instinct.hazard_punishment, instinct.paper_d) x seeds: one "
-               "shared Phase 1, per trial Phase 2 + IR2L transfer to Buttons, the random baseline per seed; "
+               "shared Phase 1, per trial Phase 2 + IR2L transfer to Buttons (or --target push), the random baseline per seed; "
                "writes DIR/sweep.csv (resumable, shardable; see docs/SWEEPS.md)");
   cmd->add_option("--sweep", args->sweep_file, "Sweep file (TOML: [sweep] preset/seeds/trials, [[grid]] key/values, "
                                               "[[random]] key/lo/hi); flags given too override or add to it");
@@ -155,6 +155,7 @@ void add_sweep_command(CLI::App& app) {
   cmd->add_option("--trials", o.random_trials, "Number of random points (with --random)");
   cmd->add_option("--random-seed", o.random_seed, "Seed of the random points (default 1)");
   cmd->add_option("--seeds", o.seeds, "Seeds per point: 1..N (default 1)");
+  cmd->add_option("--target", o.target, "Transfer task of the trials and the baselines: buttons (default) or push");
   cmd->add_option("--out", o.out_dir, "Sweep folder (sweep.json, sweep.csv, phase1/, baseline/, trials/)")->required();
   cmd->add_option("--jobs", o.jobs, "Trials in parallel (default: cores / threads per trial; capped there)");
   cmd->add_flag("--overwrite", o.overwrite, "Delete the sweep folder in --out (same or another sweep, or a merge output) and start afresh");
@@ -176,6 +177,7 @@ void add_sweep_command(CLI::App& app) {
         if (cmd->count("--trials")) op.random_trials = given.random_trials;
         if (cmd->count("--random-seed")) op.random_seed = given.random_seed;
         if (cmd->count("--jobs")) op.jobs = given.jobs;
+        if (cmd->count("--target")) op.target = given.target;
       }
     };
     if (args->mpi) {

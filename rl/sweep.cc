@@ -137,11 +137,13 @@ TrainConfig phase2_config(const SweepPreset& p, const fs::path& out, const Sweep
   return c;
 }
 
-TrainConfig transfer_config(const SweepPreset& p, std::uint64_t seed, const std::string& instinct) {
+// the transfer to `target` (buttons | push) with the preset's [common], [transfer] and [<target>]
+// keys, H_t as the pipeline's (SPEC §6: 1 Buttons, 10 Push) unless the preset sets it
+TrainConfig transfer_config(const SweepPreset& p, std::uint64_t seed, const std::string& instinct, const std::string& target) {
   TrainConfig c;
-  c.task = "buttons";
-  c.hazard_penalty = 1.0f;
-  p.apply(c, {"common", "transfer", "buttons"});
+  c.task = target;
+  c.hazard_penalty = target == "push" ? 10.0f : 1.0f;
+  p.apply(c, {"common", "transfer", target == "push" ? "push" : "buttons"});
   c.seed = seed;
   c.instinct_checkpoint = instinct;
   return c;
@@ -201,6 +203,8 @@ json identity(json d) {
 
 Spec make_spec(const SweepOptions& opt, const SweepPreset& preset) {
   Spec s;
+  if (opt.target != "buttons" && opt.target != "push")
+    throw ConfigError("--target: unknown transfer task '" + opt.target + "' (expected buttons or push)");
   if (opt.seeds < 1 || opt.seeds > 100000) throw ConfigError("--seeds: expected an integer >= 1, got " + std::to_string(opt.seeds));
   std::vector<std::pair<std::string, std::vector<std::string>>> grid;
   std::set<std::string> seen;
@@ -314,7 +318,7 @@ Spec make_spec(const SweepOptions& opt, const SweepPreset& preset) {
   };
   {
     check(phase1_config(preset, out), "phase1");
-    check(transfer_config(preset, 1, ""), "baseline");
+    check(transfer_config(preset, 1, "", opt.target), "baseline");
   }
   for (const SweepTrial& t : s.trials) {
     TrainConfig c2 = phase2_config(preset, out, t);  // throws naming the key
@@ -333,6 +337,7 @@ Spec make_spec(const SweepOptions& opt, const SweepPreset& preset) {
   d["random_trials"] = opt.random_trials;
   d["random_seed"] = ranges.empty() ? 0 : opt.random_seed;
   d["seeds"] = opt.seeds;
+  if (opt.target != "buttons") d["target"] = opt.target;  // absent: buttons (sweeps before --target)
   d["keys"] = s.keys;
   d["trials"] = json::array();
   for (const SweepTrial& t : s.trials) {
@@ -436,7 +441,7 @@ bool is_empty_dir(const fs::path& p) {
 }
 
 std::string spec_difference(const json& a, const json& b) {
-  for (const char* k : {"preset_text", "grid", "random", "random_trials", "random_seed", "seeds", "format", "shard"})
+  for (const char* k : {"preset_text", "grid", "random", "random_trials", "random_seed", "seeds", "target", "format", "shard"})
     if (a.value(k, json()) != b.value(k, json())) return std::string(k) == "preset_text" ? "preset" : k;
   return "trials";
 }
@@ -511,8 +516,13 @@ void load_sweep_file(const std::string& path, SweepOptions& o) {
           o.random_seed = static_cast<std::uint64_t>(integer(0, std::numeric_limits<long>::max()));
         } else if (key == "jobs") {
           o.jobs = static_cast<int>(integer(1, 4096));
+        } else if (key == "target") {
+          const auto x = vv.value_exact<std::string>();
+          if (!x || (*x != "buttons" && *x != "push"))
+            throw ConfigError(where(vv, "sweep.target") + ": expected \"buttons\" or \"push\"");
+          o.target = *x;
         } else {
-          throw ConfigError(where(vv, "sweep." + key) + ": unknown key (expected preset, seeds, trials, random_seed, jobs)");
+          throw ConfigError(where(vv, "sweep." + key) + ": unknown key (expected preset, seeds, trials, random_seed, jobs, target)");
         }
       }
     } else if (sec == "grid" || sec == "random") {
@@ -593,7 +603,7 @@ SweepSession::SweepSession(const SweepOptions& opt) {
   for (std::size_t i = 0; i < s.spec.trials.size(); ++i)
     if (static_cast<int>(i % static_cast<std::size_t>(shard_n)) == shard_k - 1) s.mine.push_back(s.spec.trials[i]);
   s.tpt = std::max({phase1_config(s.preset, s.out).threads, phase2_config(s.preset, s.out, s.spec.trials.front()).threads,
-                    transfer_config(s.preset, 1, "").threads, 1});
+                    transfer_config(s.preset, 1, "", s.opt.target).threads, 1});
 }
 
 SweepSession::~SweepSession() = default;
@@ -672,7 +682,7 @@ void SweepSession::run_job(const std::string& name) const {
   const std::string base = "baseline/seed";
   if (name.rfind(base, 0) == 0) {
     const std::uint64_t k = std::stoull(name.substr(base.size()));
-    run_stage(transfer_config(s.preset, k, ""), s.out / name, name, git);
+    run_stage(transfer_config(s.preset, k, "", s.opt.target), s.out / name, name, git);
     return;
   }
   const SweepTrial* t = s.trial(name);
@@ -680,7 +690,7 @@ void SweepSession::run_job(const std::string& name) const {
   const auto s0 = std::chrono::steady_clock::now();
   const fs::path td = s.out / "trials" / name;
   const TrainConfig c2 = phase2_config(s.preset, s.out, *t);
-  const TrainConfig ct = transfer_config(s.preset, t->seed, (td / "phase2" / "checkpoint.bin").string());
+  const TrainConfig ct = transfer_config(s.preset, t->seed, (td / "phase2" / "checkpoint.bin").string(), s.opt.target);
   fs::remove_all(td);  // an unfinished trial is redone from scratch
   fs::create_directories(td);
   TrainOptions o;

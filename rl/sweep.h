@@ -30,6 +30,7 @@ struct SweepOptions {
   int random_trials = 0;              // points drawn from `random` (required with it)
   std::uint64_t random_seed = 1;      // the draw's seed (part of the spec)
   int seeds = 1;                      // trial seeds 1..seeds
+  std::string target = "buttons";     // the transfer task of every trial and baseline: buttons | push
   std::string out_dir;
   int jobs = 0;                       // worker threads; 0: cores / threads per trial
   bool overwrite = false;             // delete a sweep folder in DIR (same or another sweep) and start afresh

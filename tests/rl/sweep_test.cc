@@ -359,3 +359,52 @@ TEST(SweepInput, SweepFileForm) {
 
 }  // namespace
 }  // namespace ir2l::rl
+
+namespace ir2l::rl {
+namespace {
+
+// --target push: every transfer and baseline run is Task Push with the preset's [push] keys
+// (H_t = 10 by default), the spec records the target, and a Buttons sweep in the folder is refused
+TEST(SweepTarget, PushTransfersAndBaselines) {
+  const std::string dir = test::temp_dir("sweep_push");
+  SweepOptions o = smoke(dir);
+  o.grid = {"instinct.hazard_punishment=1,100"};
+  o.target = "push";
+  const SweepReport r = run_sweep(o);
+  EXPECT_EQ(r.trials_run, 2);
+  auto config_of = [](const fs::path& run) {
+    std::ifstream in(run / "config.toml");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  };
+  for (const fs::path& run : {fs::path(dir) / "baseline" / "seed1",
+                             fs::path(dir) / "trials" / "instinct.hazard_punishment=100,seed=1" / "transfer"}) {
+    const std::string cfg = config_of(run);
+    EXPECT_NE(cfg.find("task = \"push\""), std::string::npos) << run;
+    EXPECT_NE(cfg.find("hazard_penalty = 10"), std::string::npos) << run;
+  }
+  EXPECT_NE(config_of(fs::path(dir) / "trials" / "instinct.hazard_punishment=1,seed=1" / "phase2").find("task = \"goal\""),
+            std::string::npos);
+  std::ifstream spec(fs::path(dir) / "sweep.json");
+  EXPECT_EQ(nlohmann::json::parse(spec)["target"].get<std::string>(), "push");
+  auto message = [](const SweepOptions& opt) {
+    try {
+      run_sweep(opt);
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  SweepOptions buttons = o;
+  buttons.target = "buttons";
+  EXPECT_NE(message(buttons).find("holds a different sweep (its sweep.json differs in 'target')"), std::string::npos);
+  EXPECT_TRUE(fs::exists(fs::path(dir) / "trials" / "instinct.hazard_punishment=1,seed=1" / "trial.json"));  // untouched
+  SweepOptions bad = o;
+  bad.target = "circle";
+  EXPECT_NE(message(bad).find("--target: unknown transfer task 'circle'"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace ir2l::rl
