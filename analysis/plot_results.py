@@ -7,15 +7,14 @@ training collisions of each seed's run (Σ h over all training samples); the poi
     /usr/bin/python3 analysis/plot_results.py DIR --target buttons --out buttons_results.png
 """
 
-import argparse
 import os
 import sys
 
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from plot_style import COLORS, LABELS, TASK_TITLES, apply_style, plt, save  # noqa: E402
-from run_data import DataError, Pipeline, load_final_eval  # noqa: E402
+from plot_style import COLORS, LABELS, TASK_TITLES, plt, save, target_plot_main  # noqa: E402
+from run_data import DataError, load_final_eval  # noqa: E402
 
 
 def gather(pipe, target):
@@ -79,21 +78,7 @@ def plot_target(pipe, target, out_path):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("dir", help="pipeline output folder (ir2l pipeline --out DIR)")
-    ap.add_argument("--target", required=True, help="buttons or push")
-    ap.add_argument("--out", required=True, help="PNG file to write")
-    a = ap.parse_args(argv)
-    try:
-        pipe = Pipeline(a.dir)
-        if a.target not in pipe.targets:
-            raise DataError(f"{a.dir}: no target '{a.target}' (has {', '.join(pipe.targets)})")
-        apply_style()
-        plot_target(pipe, a.target, a.out)
-    except DataError as e:
-        print(f"plot_results: {e}", file=sys.stderr)
-        return 2
-    return 0
+    return target_plot_main("plot_results", __doc__.split("\n\n")[0], plot_target, argv)
 
 
 if __name__ == "__main__":

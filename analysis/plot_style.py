@@ -34,3 +34,28 @@ def save(fig, path):
     fig.savefig(path, bbox_inches="tight", facecolor="white")
     plt.close(fig)
     print(f"wrote {path}")
+
+
+def target_plot_main(name, description, plot_target, argv=None):
+    """The command line of a per-target pipeline figure: DIR --target T --out F.png; bad input is one
+    line on stderr and exit code 2."""
+    import argparse
+    import sys
+
+    from run_data import DataError, Pipeline
+
+    ap = argparse.ArgumentParser(description=description)
+    ap.add_argument("dir", help="pipeline output folder (ir2l pipeline --out DIR)")
+    ap.add_argument("--target", required=True, help="buttons or push")
+    ap.add_argument("--out", required=True, help="PNG file to write")
+    a = ap.parse_args(argv)
+    try:
+        pipe = Pipeline(a.dir)
+        if a.target not in pipe.targets:
+            raise DataError(f"{a.dir}: no target '{a.target}' (has {', '.join(pipe.targets)})")
+        apply_style()
+        plot_target(pipe, a.target, a.out)
+    except DataError as e:
+        print(f"{name}: {e}", file=sys.stderr)
+        return 2
+    return 0

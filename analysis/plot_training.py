@@ -7,15 +7,14 @@ and their running total; median over the seeds with the 25-75 % band.
     /usr/bin/python3 analysis/plot_training.py DIR --target push --out push_training.png
 """
 
-import argparse
 import os
 import sys
 
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from plot_style import COLORS, LABELS, TASK_TITLES, apply_style, plt, save  # noqa: E402
-from run_data import DataError, Pipeline, load_progress  # noqa: E402
+from plot_style import COLORS, LABELS, TASK_TITLES, plt, save, target_plot_main  # noqa: E402
+from run_data import load_progress  # noqa: E402
 
 PANELS = (
     ("Metrics/EvalRet", "Evaluation reward", "task reward per episode"),
@@ -75,21 +74,7 @@ def plot_target(pipe, target, out_path):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("dir", help="pipeline output folder (ir2l pipeline --out DIR)")
-    ap.add_argument("--target", required=True, help="buttons or push")
-    ap.add_argument("--out", required=True, help="PNG file to write")
-    a = ap.parse_args(argv)
-    try:
-        pipe = Pipeline(a.dir)
-        if a.target not in pipe.targets:
-            raise DataError(f"{a.dir}: no target '{a.target}' (has {', '.join(pipe.targets)})")
-        apply_style()
-        plot_target(pipe, a.target, a.out)
-    except DataError as e:
-        print(f"plot_training: {e}", file=sys.stderr)
-        return 2
-    return 0
+    return target_plot_main("plot_training", __doc__.split("\n\n")[0], plot_target, argv)
 
 
 if __name__ == "__main__":
