@@ -93,8 +93,17 @@ const std::string kSweep = std::string("sweep --preset ") + IR2L_SOURCE_DIR +
 #ifdef IR2L_MPIEXEC
 // runs as root and in a bare chroot: no rsh/ssh launcher (plm isolated: this host only), shared
 // memory without the single-copy (ptrace) path, no core binding (ranks train on threads)
-const std::string kMpirun = std::string("OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 ") + IR2L_MPIEXEC +
-                            " -q --oversubscribe --bind-to none --mca plm isolated --mca btl self,vader "
+// In the sanitizer build LeakSanitizer reports Open MPI's own allocations at exit (MCA components
+// it dlopens and unloads, ompi_op_base_op_select, ...): leak checking is off for the ranks (and only
+// there); every other ASan / UBSan check stays on.
+#if IR2L_SANITIZE
+const std::string kRankEnv = "ASAN_OPTIONS=detect_leaks=0 ";
+const std::string kRankEnvFlag = " -x ASAN_OPTIONS";
+#else
+const std::string kRankEnv, kRankEnvFlag;
+#endif
+const std::string kMpirun = kRankEnv + "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 " + IR2L_MPIEXEC +
+                            kRankEnvFlag + " -q --oversubscribe --bind-to none --mca plm isolated --mca btl self,vader "
                             "--mca btl_vader_single_copy_mechanism none";
 #endif
 
