@@ -15,62 +15,25 @@
 #include <string>
 #include <vector>
 
+#include "tests/csv_table.h"
+
 namespace {
 
 namespace fs = std::filesystem;
 
-using Table = std::vector<std::vector<std::string>>;
+using ir2l::testing::parse_csv;
+using ir2l::testing::slurp;
+using ir2l::testing::Table;
 
 struct Result {
   int code;
   std::string out, err;
 };
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 int count_lines(const std::string& s) {
   int n = 0;
   for (char c : s) n += c == '\n';
   return n;
-}
-
-Table parse_csv(const std::string& text) {
-  Table rows;
-  std::istringstream in(text);
-  std::string line;
-  while (std::getline(in, line)) {
-    std::vector<std::string> cells;
-    std::string cur;
-    bool quoted = false;
-    for (std::size_t i = 0; i < line.size(); ++i) {
-      const char ch = line[i];
-      if (quoted) {
-        if (ch == '"' && i + 1 < line.size() && line[i + 1] == '"') {
-          cur += '"';
-          ++i;
-        } else if (ch == '"') {
-          quoted = false;
-        } else {
-          cur += ch;
-        }
-      } else if (ch == '"') {
-        quoted = true;
-      } else if (ch == ',') {
-        cells.push_back(cur);
-        cur.clear();
-      } else {
-        cur += ch;
-      }
-    }
-    cells.push_back(cur);
-    rows.push_back(cells);
-  }
-  return rows;
 }
 
 // DIR/sweep.csv parsed, without the wall-time column (the only one that differs between two runs)

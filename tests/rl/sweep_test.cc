@@ -18,46 +18,14 @@
 #include "rl/evaluate.h"
 #include "rl/train_config.h"
 #include "test_util.h"
+#include "tests/csv_table.h"
 
 namespace ir2l::rl {
 namespace {
 namespace fs = std::filesystem;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::vector<std::vector<std::string>> parse_csv(const std::string& text) {
-  std::vector<std::vector<std::string>> rows;
-  std::istringstream in(text);
-  std::string line;
-  while (std::getline(in, line)) {
-    std::vector<std::string> cells;
-    std::string cur;
-    bool quoted = false;
-    for (std::size_t i = 0; i < line.size(); ++i) {
-      const char ch = line[i];
-      if (quoted) {
-        if (ch == '"' && i + 1 < line.size() && line[i + 1] == '"') cur += '"', ++i;
-        else if (ch == '"') quoted = false;
-        else cur += ch;
-      } else if (ch == '"') {
-        quoted = true;
-      } else if (ch == ',') {
-        cells.push_back(cur);
-        cur.clear();
-      } else {
-        cur += ch;
-      }
-    }
-    cells.push_back(cur);
-    rows.push_back(cells);
-  }
-  return rows;
-}
+using ir2l::testing::parse_csv;
+using ir2l::testing::slurp;
 
 // the table without the wall-time column (the only figure that differs between two runs)
 std::string without_wall(const std::string& text) {
