@@ -106,27 +106,18 @@ TEST(MetricsCrash, KilledWriterLeavesEveryReportedRow) {
     SCOPED_TRACE("kill " + std::to_string(delay_us) + " us after the 30th row");
     const std::string path = testing::temp_path("metrics_crash.h5");
     std::filesystem::remove(path);
-    int fds[2];
-    ASSERT_EQ(::pipe(fds), 0);
-    const std::string fd_s = std::to_string(fds[1]);
-    const pid_t pid = ::fork();
-    ASSERT_GE(pid, 0);
-    if (pid == 0) {
-      ::close(fds[0]);
-      ::setenv("IR2L_METRICS_CHILD_FD", fd_s.c_str(), 1);
-      ::setenv("IR2L_METRICS_CHILD_PATH", path.c_str(), 1);
-      ::execl("/proc/self/exe", "ir2l_io_tests", "--gtest_filter=MetricsCrash.Child", static_cast<char*>(nullptr));
-      std::_Exit(127);
-    }
-    ::close(fds[1]);
+    const testing::TestChild child =
+        testing::spawn_test_child("MetricsCrash.Child", "IR2L_METRICS_CHILD_FD", "IR2L_METRICS_CHILD_PATH", path);
+    ASSERT_GE(child.pid, 0);
+    const pid_t pid = child.pid;
     int64_t reported = 0;
     for (int k = 0; k < 30; ++k)
-      ASSERT_EQ(::read(fds[0], &reported, sizeof reported), static_cast<ssize_t>(sizeof reported)) << "child ended";
+      ASSERT_EQ(::read(child.read_fd, &reported, sizeof reported), static_cast<ssize_t>(sizeof reported)) << "child ended";
     if (delay_us > 0) ::usleep(static_cast<useconds_t>(delay_us));
     ::kill(pid, SIGKILL);
     int status = 0;
     ::waitpid(pid, &status, 0);
-    ::close(fds[0]);
+    ::close(child.read_fd);
     ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);
     const MetricsTable t = read_metrics(path);
     ASSERT_GE(t.rows(), static_cast<std::size_t>(reported));

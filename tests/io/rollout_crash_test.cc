@@ -46,30 +46,21 @@ void kill_and_check(int delay_us) {
   SCOPED_TRACE("kill " + std::to_string(delay_us) + " us after the 25th flush");
   const std::string path = testing::temp_path("crash.h5");
   std::filesystem::remove(path);
-  int fds[2];
-  ASSERT_EQ(::pipe(fds), 0);
-  const std::string fd_s = std::to_string(fds[1]);
-  const pid_t pid = ::fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    ::close(fds[0]);
-    ::setenv("IR2L_CRASH_CHILD_FD", fd_s.c_str(), 1);
-    ::setenv("IR2L_CRASH_CHILD_PATH", path.c_str(), 1);
-    ::execl("/proc/self/exe", "ir2l_io_tests", "--gtest_filter=RolloutCrash.Child", static_cast<char*>(nullptr));
-    std::_Exit(127);
-  }
-  ::close(fds[1]);
+  const testing::TestChild child =
+      testing::spawn_test_child("RolloutCrash.Child", "IR2L_CRASH_CHILD_FD", "IR2L_CRASH_CHILD_PATH", path);
+  ASSERT_GE(child.pid, 0);
+  const pid_t pid = child.pid;
   // wait for 25 flushes (75 batch steps: several episodes of 20 steps), then kill mid-run
   int64_t committed = 0;
   for (int k = 0; k < 25; ++k) {
-    ASSERT_EQ(::read(fds[0], &committed, sizeof committed), static_cast<ssize_t>(sizeof committed))
+    ASSERT_EQ(::read(child.read_fd, &committed, sizeof committed), static_cast<ssize_t>(sizeof committed))
         << "the child ended early";
   }
   if (delay_us > 0) ::usleep(static_cast<useconds_t>(delay_us));
   ::kill(pid, SIGKILL);
   int status = 0;
   ::waitpid(pid, &status, 0);
-  ::close(fds[0]);
+  ::close(child.read_fd);
   ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);
   ASSERT_GE(committed, 25 * kFlushEvery * kWorlds);
 

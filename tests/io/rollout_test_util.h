@@ -1,6 +1,7 @@
 // Helpers of the rollout file tests: a small random-policy rollout recorded with RolloutWriter.
 #pragma once
 
+#include <sys/types.h>
 #include <unistd.h>
 
 #include <cstdlib>
@@ -16,6 +17,34 @@ namespace ir2l::io::testing {
 
 inline std::string temp_path(const std::string& name) {
   return (std::filesystem::temp_directory_path() / ("ir2l_io_" + std::to_string(::getpid()) + "_" + name)).string();
+}
+
+// The crash tests' child: this test binary run again with only `filter`, the write end of a pipe in
+// the environment variable `fd_var` and `path` in `path_var`; the parent reads the child's progress
+// reports from `read_fd` and kills it. pid < 0: fork or pipe failed.
+struct TestChild {
+  pid_t pid = -1;
+  int read_fd = -1;
+};
+inline TestChild spawn_test_child(const char* filter, const char* fd_var, const char* path_var, const std::string& path) {
+  int fds[2];
+  if (::pipe(fds) != 0) return {};
+  const std::string fd_s = std::to_string(fds[1]);
+  const std::string gtest_filter = std::string("--gtest_filter=") + filter;
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::close(fds[0]);
+    ::setenv(fd_var, fd_s.c_str(), 1);
+    ::setenv(path_var, path.c_str(), 1);
+    ::execl("/proc/self/exe", "ir2l_io_tests", gtest_filter.c_str(), static_cast<char*>(nullptr));
+    std::_Exit(127);
+  }
+  ::close(fds[1]);
+  if (pid < 0) {
+    ::close(fds[0]);
+    return {};
+  }
+  return {pid, fds[0]};
 }
 
 inline bool have_h5py() { return std::system("/usr/bin/python3 -c 'import h5py' >/dev/null 2>&1") == 0; }
