@@ -34,7 +34,7 @@ using nlohmann::json;
 struct BenchArgs {
   bool json_out = false;
   std::string csv;
-  int threads = 2, worlds = 16384, env_steps = 50, batch = 4096, repeats = 5;
+  int threads = 2, worlds = 16384, env_steps = 1000, batch = 4096, repeats = 5;
   double bandwidth_mib = 256;
   int train_updates = 2, paper_steps = 250;
   bool no_train = false;
@@ -70,13 +70,17 @@ double load_average() {
   return v;
 }
 
-// env steps/s of one task, fast or plain, as the median over repeats of `steps` steps
+// env steps/s of one task, fast or plain: the median over repeats of steps [10, 10 + env_steps) of
+// an episode; every repeat starts from the same fresh reset and the same actions, so each repeat,
+// fast or plain, steps exactly the same worlds through the same window (the work grows as the
+// robots reach boxes and buttons later in an episode, so different windows would not compare)
 double env_rate(const sim::TaskParams& params, const BenchArgs& a, sim::StepMode mode, int repeats) {
+  constexpr int kWarmup = 10;
   sim::BatchEnv env(params, a.worlds, 1, {a.threads, mode});
   const auto stride = static_cast<size_t>(env.stride());
   AlignedVector<float> obs(sim::kObsDim * stride), reward(stride), cost(stride);
   std::vector<uint8_t> done(stride);
-  const int total = 10 + repeats * a.env_steps;
+  const int total = kWarmup + a.env_steps;
   std::vector<AlignedVector<float>> actions(static_cast<size_t>(total), AlignedVector<float>(2 * stride, 0.0f));
   for (int t = 0; t < total; ++t)
     for (int w = 0; w < a.worlds; ++w) {
@@ -84,14 +88,13 @@ double env_rate(const sim::TaskParams& params, const BenchArgs& a, sim::StepMode
       actions[static_cast<size_t>(t)][static_cast<size_t>(w)] = uniform01(b.v[0]) * 2 - 1;
       actions[static_cast<size_t>(t)][stride + static_cast<size_t>(w)] = uniform01(b.v[1]) * 2 - 1;
     }
-  env.reset(obs.data());
   const sim::StepOutput out{obs.data(), reward.data(), cost.data(), done.data(), nullptr, nullptr};
-  int t = 0;
-  for (; t < 10; ++t) env.step(actions[static_cast<size_t>(t)].data(), out);  // warm-up
   std::vector<double> rates;
   for (int r = 0; r < repeats; ++r) {
+    env.reset(obs.data());  // episode 0 of every world again: the same layouts
+    for (int t = 0; t < kWarmup; ++t) env.step(actions[static_cast<size_t>(t)].data(), out);
     const auto t0 = std::chrono::steady_clock::now();
-    for (int s = 0; s < a.env_steps; ++s, ++t) env.step(actions[static_cast<size_t>(t)].data(), out);
+    for (int t = kWarmup; t < total; ++t) env.step(actions[static_cast<size_t>(t)].data(), out);
     const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     rates.push_back(static_cast<double>(a.worlds) * a.env_steps / dt);
   }
@@ -412,7 +415,7 @@ void add_bench_command(CLI::App& app) {
   cmd->add_option("--csv", args->csv, "Also write the figures as CSV to this file (replaced)");
   cmd->add_option("--threads", args->threads, "OpenMP threads")->capture_default_str();
   cmd->add_option("--worlds", args->worlds, "Worlds per env benchmark")->capture_default_str();
-  cmd->add_option("--env-steps", args->env_steps, "Env steps per timed repeat")->capture_default_str();
+  cmd->add_option("--env-steps", args->env_steps, "Env steps timed per repeat: steps 10 .. 10+N of an episode, every repeat from the same reset")->capture_default_str();
   cmd->add_option("--batch", args->batch, "Inference batch and PPO minibatch")->capture_default_str();
   cmd->add_option("--repeats", args->repeats, "Timed repeats per figure (median reported)")->capture_default_str();
   cmd->add_option("--bandwidth-mib", args->bandwidth_mib, "Array size of the bandwidth triad (MiB each)")
