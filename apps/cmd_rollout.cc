@@ -25,6 +25,7 @@ struct RolloutArgs {
   uint64_t seed = 0;
   std::string out;
   int compress = 0, flush_every = 1000;
+  int record_worlds = 0;  // with --out: record worlds 0 .. record_worlds-1 (0: every world)
   bool overwrite = false, baseline = false;
   std::string checkpoint;  // non-empty: the agent of this checkpoint acts (instead of --policy)
   bool sample = false;     // with --checkpoint: draw the policy action from its Gaussian
@@ -67,6 +68,7 @@ std::string config_json(const RolloutArgs& args, const sim::TaskParams& params, 
   j["seed"] = args.seed;
   j["compress"] = args.compress;
   j["flush_every"] = args.flush_every;
+  j["record_worlds"] = args.record_worlds > 0 ? args.record_worlds : args.worlds;
   j["out"] = args.out;
   j["task_preset"] = sim::task_preset_text(params);
   return j.dump();
@@ -87,6 +89,10 @@ void run_rollout(const RolloutArgs& args) {
   if (args.flush_every <= 0)
     throw std::invalid_argument("--flush-every must be > 0 (got " + std::to_string(args.flush_every) + ")");
   if (args.out.empty() && args.baseline) throw std::invalid_argument("--baseline needs --out");
+  if (args.record_worlds < 0 || args.record_worlds > args.worlds)
+    throw std::invalid_argument("--record-worlds must be in [0, --worlds = " + std::to_string(args.worlds) + "] (got " +
+                                std::to_string(args.record_worlds) + ")");
+  if (args.out.empty() && args.record_worlds > 0) throw std::invalid_argument("--record-worlds needs --out");
   const int threads = args.threads > 0 ? args.threads : omp_get_max_threads();
   std::unique_ptr<LoadedAgent> loaded;
   if (!args.checkpoint.empty()) loaded = std::make_unique<LoadedAgent>(load_agent(args.checkpoint, threads));
@@ -102,7 +108,7 @@ void run_rollout(const RolloutArgs& args) {
     o.overwrite = args.overwrite;
     o.compress = args.compress;
     o.flush_every = args.flush_every;
-    o.num_worlds = args.worlds;
+    o.num_worlds = args.record_worlds > 0 ? args.record_worlds : args.worlds;
     o.stride = (args.worlds + sim::kBlock - 1) / sim::kBlock * sim::kBlock;
     o.episode_length = params.num_steps;
     o.max_episodes = args.episodes;
@@ -165,6 +171,9 @@ void add_rollout_command(CLI::App& app) {
   cmd->add_option("--compress", args->compress, "With --out: shuffle + deflate at this level (0: none)")
       ->capture_default_str();
   cmd->add_flag("--overwrite", args->overwrite, "With --out: replace an existing file");
+  cmd->add_option("--record-worlds", args->record_worlds,
+                  "With --out: record only worlds 0 .. W-1 (0: every world); all worlds still step")
+      ->capture_default_str();
   cmd->add_option("--flush-every", args->flush_every, "With --out: flush the file every this many batch steps")
       ->capture_default_str();
   cmd->add_flag("--baseline", args->baseline,

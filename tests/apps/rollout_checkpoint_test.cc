@@ -1,5 +1,6 @@
 // `ir2l rollout --checkpoint`: the agent of a training checkpoint acts, its actions and modulation
 // are recorded; with an instinct the executed action is m·a_P + (1 − m)·a_I, row by row.
+// `--record-worlds W` writes worlds 0..W-1 only, row for row as a full recording.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -90,6 +91,38 @@ TEST_F(RolloutCheckpoint, PolicyOnlySampledDiffersFromMean) {
   EXPECT_EQ(mean.read_float("instinct_actions"), std::vector<float>(120, 0.0f));
   EXPECT_EQ(mean.read_float("actions"), mean.read_float("policy_actions"));
   EXPECT_NE(mean.read_float("actions"), sampled.read_float("actions"));
+}
+
+TEST_F(RolloutCheckpoint, RecordWorldsKeepsTheFirstWorldsOnly) {
+  // every world steps, only worlds 0..2 are written: their rows equal those of a full recording
+  std::string err;
+  const std::string base = "rollout --task buttons --worlds 20 --steps 30 --threads 1 --seed 4 --out ";
+  ASSERT_EQ(ir2l(base + path("all.h5"), &err), 0) << err;
+  ASSERT_EQ(ir2l(base + path("sub.h5") + " --record-worlds 3", &err), 0) << err;
+  const ir2l::io::RolloutFile all = ir2l::io::open_rollout(path("all.h5"));
+  const ir2l::io::RolloutFile sub = ir2l::io::open_rollout(path("sub.h5"));
+  ASSERT_EQ(all.num_transitions(), 20 * 30);
+  ASSERT_EQ(sub.num_transitions(), 3 * 30);
+  EXPECT_EQ(nlohmann::json::parse(sub.config())["record_worlds"].get<int>(), 3);
+  const auto ids_all = all.read_int32("env_ids"), ids_sub = sub.read_int32("env_ids");
+  const auto obs_all = all.read_float("observations"), obs_sub = sub.read_float("observations");
+  const auto act_all = all.read_float("actions"), act_sub = sub.read_float("actions");
+  std::vector<std::size_t> kept;
+  for (std::size_t r = 0; r < ids_all.size(); ++r)
+    if (ids_all[r] < 3) kept.push_back(r);
+  ASSERT_EQ(kept.size(), ids_sub.size());
+  for (std::size_t r = 0; r < kept.size(); ++r) {
+    ASSERT_EQ(ids_sub[r], ids_all[kept[r]]) << "row " << r;
+    for (std::size_t f = 0; f < 92; ++f) ASSERT_EQ(obs_sub[92 * r + f], obs_all[92 * kept[r] + f]) << r << "," << f;
+    for (std::size_t k = 0; k < 2; ++k) ASSERT_EQ(act_sub[2 * r + k], act_all[2 * kept[r] + k]) << r;
+  }
+  // out of range, or without --out: one line naming the option, exit 2, no file
+  EXPECT_EQ(ir2l(base + path("bad.h5") + " --record-worlds 21", &err), 2);
+  EXPECT_NE(err.find("--record-worlds must be in [0, --worlds = 20]"), std::string::npos) << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  EXPECT_FALSE(fs::exists(path("bad.h5")));
+  EXPECT_EQ(ir2l("rollout --worlds 4 --steps 2 --record-worlds 2", &err), 2);
+  EXPECT_NE(err.find("--record-worlds needs --out"), std::string::npos) << err;
 }
 
 TEST_F(RolloutCheckpoint, BadCheckpointIsOneLineAndNoFile) {
