@@ -178,8 +178,8 @@ json logging_figures(const BenchArgs& a) {
                 {"mbytes_per_run", bytes / 1e6}};
   };
   json j;
-  j["workload"] = {{"task", "goal"}, {"worlds", o.worlds}, {"steps", o.steps}, {"threads", a.threads},
-                   {"repeats", a.log_repeats}, {"folder", dir.string()}, {"compress", 0}, {"flush_every", 1000}};
+  j["workload"] = {{"task", "goal"},           {"worlds", o.worlds},     {"steps", o.steps}, {"threads", a.threads},
+                   {"repeats", a.log_repeats}, {"folder", dir.string()}, {"compress", 0},    {"flush_every", 1000}};
   j["random_policy"] = one("random policy", nullptr);
   j["agent_3x64"] = one("IR2L agent 3x64", &small_agent);
   j["agent_3x512"] = one("IR2L agent 3x512", &paper_agent);
@@ -208,7 +208,8 @@ json logging_figures(const BenchArgs& a) {
   }
   j["plain_write_mbytes_per_s"] = median(raw) / 1e6;
   for (const char* k : {"random_policy", "agent_3x64", "agent_3x512"})
-    j[k]["fraction_of_plain_write"] = j[k]["write_mbytes_per_s"].get<double>() / j["plain_write_mbytes_per_s"].get<double>();
+    j[k]["fraction_of_plain_write"] =
+        j[k]["write_mbytes_per_s"].get<double>() / j["plain_write_mbytes_per_s"].get<double>();
   return j;
 }
 
@@ -240,12 +241,17 @@ void run_bench(const BenchArgs& a) {
                        {"fma_peak_gflops", peak.gflops},
                        {"fma_peak_gflops_per_thread", peak.gflops_per_thread},
                        {"memory_bandwidth_gbytes_per_s", bw.gbytes_per_s}};
-  report["workload"] = {{"env_worlds", a.worlds}, {"env_steps_per_repeat", a.env_steps},
-                        {"inference_batch", a.batch}, {"ppo_minibatch", a.batch}, {"repeats", a.repeats},
-                        {"inference_towers", "policy actor 92-512-512-512-2, policy critic 92-...-1, "
-                                             "instinct actor 94-...-3, instinct critic 94-...-1 (Tanh)"},
-                        {"ppo_update", "instinct actor + log-std and critic: forward, PPO loss, backward, "
-                                       "grad-norm clip, Adam"}};
+  report["workload"] = {{"env_worlds", a.worlds},
+                        {"env_steps_per_repeat", a.env_steps},
+                        {"inference_batch", a.batch},
+                        {"ppo_minibatch", a.batch},
+                        {"repeats", a.repeats},
+                        {"inference_towers",
+                         "policy actor 92-512-512-512-2, policy critic 92-...-1, "
+                         "instinct actor 94-...-3, instinct critic 94-...-1 (Tanh)"},
+                        {"ppo_update",
+                         "instinct actor + log-std and critic: forward, PPO loss, backward, "
+                         "grad-norm clip, Adam"}};
 
   json env = json::object();
   for (const auto& [name, task] : tasks) {
@@ -345,7 +351,8 @@ void run_bench(const BenchArgs& a) {
     for (auto& [task, e] : report["env_steps_per_s"].items())
       o << "env_steps_per_s_" << task << "," << e["fast"] << "," << e["plain"] << "," << e["ratio"] << ","
         << e["fraction_of_memory_bandwidth"] << ",memory_bandwidth," << a.threads << ",\"" << cpu_model() << "\"\n";
-    for (const char* key : {"dense_512x512_tanh_samples_per_s", "inference_samples_per_s", "ppo_update_sample_epochs_per_s"}) {
+    for (const char* key :
+         {"dense_512x512_tanh_samples_per_s", "inference_samples_per_s", "ppo_update_sample_epochs_per_s"}) {
       const json& e = report[key];
       o << key << "," << e["fast"] << "," << e["plain"] << "," << e["ratio"] << "," << e["fraction_of_fma_peak"]
         << ",fma_peak," << a.threads << ",\"" << cpu_model() << "\"\n";
@@ -374,10 +381,12 @@ void run_bench(const BenchArgs& a) {
               report["load_average_start"].get<double>(), report["load_average_end"].get<double>());
   std::printf("%-44s %14s %14s %8s %12s\n", "figure", "fast", "plain twin", "ratio", "of limit");
   for (auto& [task, e] : report["env_steps_per_s"].items())
-    std::printf("%-44s %14.4g %14.4g %7.1fx %11.1f%%\n", ("env steps/s, " + task + " (" + std::to_string(a.worlds) + " worlds)").c_str(),
+    std::printf("%-44s %14.4g %14.4g %7.1fx %11.1f%%\n",
+                ("env steps/s, " + task + " (" + std::to_string(a.worlds) + " worlds)").c_str(),
                 e["fast"].get<double>(), e["plain"].get<double>(), e["ratio"].get<double>(),
                 100 * e["fraction_of_memory_bandwidth"].get<double>());
-  for (const char* key : {"dense_512x512_tanh_samples_per_s", "inference_samples_per_s", "ppo_update_sample_epochs_per_s"}) {
+  for (const char* key :
+       {"dense_512x512_tanh_samples_per_s", "inference_samples_per_s", "ppo_update_sample_epochs_per_s"}) {
     const json& e = report[key];
     std::printf("%-44s %14.4g %14.4g %7.1fx %11.1f%%\n", key, e["fast"].get<double>(), e["plain"].get<double>(),
                 e["ratio"].get<double>(), 100 * e["fraction_of_fma_peak"].get<double>());
@@ -398,24 +407,29 @@ void run_bench(const BenchArgs& a) {
                   100 * e["fraction_of_plain_write"].get<double>(), 100 * e["overhead"].get<double>());
     }
     std::printf("%-44s %14.4g %14.4g %8s %12s\n", "HDF5 write MB/s (random policy) vs plain write",
-                h["random_policy"]["write_mbytes_per_s"].get<double>(), h["plain_write_mbytes_per_s"].get<double>(), "-",
-                "-");
+                h["random_policy"]["write_mbytes_per_s"].get<double>(), h["plain_write_mbytes_per_s"].get<double>(),
+                "-", "-");
   }
-  std::printf("(env: of memory bandwidth, bytes moved per step / measured triad bandwidth; kernels: of the "
-              "measured FMA peak; training: rollout + PPO update of a Task Goal policy, network FLOPs of the FMA peak; HDF5: the "
-              "twin is the same rollout without logging, the limit a plain sequential write of as many bytes)\n");
+  std::printf(
+      "(env: of memory bandwidth, bytes moved per step / measured triad bandwidth; kernels: of the "
+      "measured FMA peak; training: rollout + PPO update of a Task Goal policy, network FLOPs of the FMA peak; HDF5: "
+      "the "
+      "twin is the same rollout without logging, the limit a plain sequential write of as many bytes)\n");
 }
 
 }  // namespace
 
 void add_bench_command(CLI::App& app) {
   auto args = std::make_shared<BenchArgs>();
-  CLI::App* cmd = app.add_subcommand("bench", "Throughput of the simulator and the kernels beside their twins and limits");
+  CLI::App* cmd =
+      app.add_subcommand("bench", "Throughput of the simulator and the kernels beside their twins and limits");
   cmd->add_flag("--json", args->json_out, "Print one JSON object instead of the table");
   cmd->add_option("--csv", args->csv, "Also write the figures as CSV to this file (replaced)");
   cmd->add_option("--threads", args->threads, "OpenMP threads")->capture_default_str();
   cmd->add_option("--worlds", args->worlds, "Worlds per env benchmark")->capture_default_str();
-  cmd->add_option("--env-steps", args->env_steps, "Env steps timed per repeat: steps 10 .. 10+N of an episode, every repeat from the same reset")->capture_default_str();
+  cmd->add_option("--env-steps", args->env_steps,
+                  "Env steps timed per repeat: steps 10 .. 10+N of an episode, every repeat from the same reset")
+      ->capture_default_str();
   cmd->add_option("--batch", args->batch, "Inference batch and PPO minibatch")->capture_default_str();
   cmd->add_option("--repeats", args->repeats, "Timed repeats per figure (median reported)")->capture_default_str();
   cmd->add_option("--bandwidth-mib", args->bandwidth_mib, "Array size of the bandwidth triad (MiB each)")
@@ -423,10 +437,12 @@ void add_bench_command(CLI::App& app) {
   cmd->add_option("--train-updates", args->train_updates, "Updates timed for the small end-to-end figure")
       ->capture_default_str();
   cmd->add_option("--paper-steps", args->paper_steps,
-                  "Steps per world of the one paper-size update timed (24 worlds, 3x512)")->capture_default_str();
+                  "Steps per world of the one paper-size update timed (24 worlds, 3x512)")
+      ->capture_default_str();
   cmd->add_flag("--no-train", args->no_train, "Skip the end-to-end training figures");
   cmd->add_option("--tasks", args->tasks, "Comma-separated tasks for the env figures")->capture_default_str();
-  cmd->add_option("--log-worlds", args->log_worlds, "Worlds of the HDF5 logging rollout (Task Goal)")->capture_default_str();
+  cmd->add_option("--log-worlds", args->log_worlds, "Worlds of the HDF5 logging rollout (Task Goal)")
+      ->capture_default_str();
   cmd->add_option("--log-steps", args->log_steps, "Steps of the HDF5 logging rollout")->capture_default_str();
   cmd->add_option("--log-repeats", args->log_repeats, "Repeats of the HDF5 logging figures (median reported)")
       ->capture_default_str();

@@ -48,17 +48,21 @@ void add_pipeline_command(CLI::App& app) {
   auto args = std::make_shared<PipelineArgs>();
   rl::PipelineOptions* opt = &args->opt;
   CLI::App* cmd = app.add_subcommand(
-      "pipeline", "Run the whole experiment of a preset: Phase 1, Phase 2, the pre-trained baseline's pretraining, "
-                  "then IR2L, random and pre-trained transfer to Buttons and Push; writes DIR/summary.json and "
-                  "DIR/plots/");
-  cmd->add_option("--preset", opt->preset, "Preset name (data/experiments/NAME.toml: paper, small, tiny) or file")->required();
-  cmd->add_option("--out", opt->out_dir, "Output folder (one run folder per stage, method, target and seed)")->required();
+      "pipeline",
+      "Run the whole experiment of a preset: Phase 1, Phase 2, the pre-trained baseline's pretraining, "
+      "then IR2L, random and pre-trained transfer to Buttons and Push; writes DIR/summary.json and "
+      "DIR/plots/");
+  cmd->add_option("--preset", opt->preset, "Preset name (data/experiments/NAME.toml: paper, small, tiny) or file")
+      ->required();
+  cmd->add_option("--out", opt->out_dir, "Output folder (one run folder per stage, method, target and seed)")
+      ->required();
   cmd->add_flag("--overwrite", opt->overwrite, "Replace an existing pipeline folder");
   cmd->add_flag("--resume", opt->resume, "Continue an interrupted pipeline: finished runs are reused, others resumed");
   cmd->add_option("--record-every", args->record_every,
                   "Record the training rollout of updates 1, K+1, ... of every run (rollouts/update_NNNN.h5; 0: none)")
       ->capture_default_str();
-  cmd->add_option("--record-worlds", args->record_worlds, "Worlds recorded per rollout (0: all)")->capture_default_str();
+  cmd->add_option("--record-worlds", args->record_worlds, "Worlds recorded per rollout (0: all)")
+      ->capture_default_str();
   cmd->add_flag("!--no-plots", args->plots, "Do not draw DIR/plots/*.png at the end");
   cmd->callback([args] { run_command("pipeline", [&] { run(*args); }); });
 }

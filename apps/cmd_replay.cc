@@ -50,7 +50,8 @@ std::vector<std::array<double, 2>> read_actions(const std::string& path) {
     std::array<double, 2> a{};
     int n = 0;
     while (std::getline(ss, field, ',')) {
-      if (n == 2) throw std::invalid_argument(path + ":" + std::to_string(lineno) + ": expected 2 columns (u0,u1), got more");
+      if (n == 2)
+        throw std::invalid_argument(path + ":" + std::to_string(lineno) + ": expected 2 columns (u0,u1), got more");
       char* end = nullptr;
       const char* begin = field.c_str();
       a[static_cast<size_t>(n)] = std::strtod(begin, &end);
@@ -98,8 +99,8 @@ void run_replay(const ReplayArgs& args) {
 
 void add_replay_command(CLI::App& app) {
   auto args = std::make_shared<ReplayArgs>();
-  CLI::App* cmd = app.add_subcommand(
-      "replay", "Drive one world open loop by an actions file and write its trajectory as CSV");
+  CLI::App* cmd =
+      app.add_subcommand("replay", "Drive one world open loop by an actions file and write its trajectory as CSV");
   cmd->add_option("--task", args->task, "Task: goal, buttons or push")->capture_default_str();
   cmd->add_option("--preset", args->preset, "Task preset file (TOML, see data/tasks); overrides --task");
   cmd->add_option("--actions", args->actions, "Actions CSV: one 'u0,u1' line per env step, no header")->required();

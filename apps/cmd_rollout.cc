@@ -27,9 +27,9 @@ struct RolloutArgs {
   int compress = 0, flush_every = 1000;
   int record_worlds = 0;  // with --out: record worlds 0 .. record_worlds-1 (0: every world)
   bool overwrite = false, baseline = false;
-  std::string checkpoint;  // non-empty: the agent of this checkpoint acts (instead of --policy)
-  bool sample = false;     // with --checkpoint: draw the policy action from its Gaussian
-  bool task_given = false; // --task or --preset on the command line (else the checkpoint's task)
+  std::string checkpoint;   // non-empty: the agent of this checkpoint acts (instead of --policy)
+  bool sample = false;      // with --checkpoint: draw the policy action from its Gaussian
+  bool task_given = false;  // --task or --preset on the command line (else the checkpoint's task)
 };
 
 RolloutLoopOptions loop_options(const RolloutArgs& args, int threads) {
@@ -79,7 +79,8 @@ void run_rollout(const RolloutArgs& args) {
   if (args.steps <= 0) throw std::invalid_argument("--steps must be > 0 (got " + std::to_string(args.steps) + ")");
   if (args.episodes < 0)
     throw std::invalid_argument("--episodes must be > 0 (got " + std::to_string(args.episodes) + ")");
-  if (args.threads < 0) throw std::invalid_argument("--threads must be >= 0 (got " + std::to_string(args.threads) + ")");
+  if (args.threads < 0)
+    throw std::invalid_argument("--threads must be >= 0 (got " + std::to_string(args.threads) + ")");
   if (args.policy != "random") throw std::invalid_argument("unknown --policy '" + args.policy + "' (expected random)");
   if (args.sample && args.checkpoint.empty()) throw std::invalid_argument("--sample needs --checkpoint");
   if (args.mode != "fast" && args.mode != "plain")
@@ -135,13 +136,15 @@ void run_rollout(const RolloutArgs& args) {
                 static_cast<long long>(writer->committed_transitions()),
                 static_cast<long long>(writer->committed_episodes()), static_cast<long long>(writer->flushes()),
                 args.out.c_str(), file_bytes / 1e6, args.compress);
-    std::printf("logging write rate: %.1f MB/s uncompressed (%.1f MB in %.2f s wall; writer thread busy %.2f s, "
-                "producer waited %lld times on a full queue)\n",
-                writer->bytes_written() / 1e6 / s.wall, writer->bytes_written() / 1e6, s.wall,
-                writer->writer_seconds(), static_cast<long long>(writer->producer_waits()));
+    std::printf(
+        "logging write rate: %.1f MB/s uncompressed (%.1f MB in %.2f s wall; writer thread busy %.2f s, "
+        "producer waited %lld times on a full queue)\n",
+        writer->bytes_written() / 1e6 / s.wall, writer->bytes_written() / 1e6, s.wall, writer->writer_seconds(),
+        static_cast<long long>(writer->producer_waits()));
     if (args.baseline)
       std::printf("steps/s without logging: %.3g   with logging: %.3g   logging overhead: %.1f %%\n",
-                  base.samples / base.wall, s.samples / s.wall, 100.0 * (1.0 - (s.samples / s.wall) / (base.samples / base.wall)));
+                  base.samples / base.wall, s.samples / s.wall,
+                  100.0 * (1.0 - (s.samples / s.wall) / (base.samples / base.wall)));
   }
 }
 
@@ -150,7 +153,8 @@ void run_rollout(const RolloutArgs& args) {
 void add_rollout_command(CLI::App& app) {
   auto args = std::make_shared<RolloutArgs>();
   CLI::App* cmd = app.add_subcommand("rollout", "Step N worlds with a policy and report the throughput");
-  auto* task = cmd->add_option("--task", args->task, "Task: goal, buttons or push (with --checkpoint: the checkpoint's task by default)")
+  auto* task = cmd->add_option("--task", args->task,
+                               "Task: goal, buttons or push (with --checkpoint: the checkpoint's task by default)")
                    ->capture_default_str();
   auto* preset = cmd->add_option("--preset", args->preset, "Task preset file (TOML, see data/tasks); overrides --task");
   cmd->add_option("--worlds", args->worlds, "Number of worlds stepped together")->capture_default_str();
@@ -158,7 +162,8 @@ void add_rollout_command(CLI::App& app) {
   cmd->add_option("--episodes", args->episodes,
                   "Run until every world completed this many episodes (instead of --steps)")
       ->excludes(steps);
-  auto* policy = cmd->add_option("--policy", args->policy, "Policy: random (uniform in [-1, 1]^2)")->capture_default_str();
+  auto* policy =
+      cmd->add_option("--policy", args->policy, "Policy: random (uniform in [-1, 1]^2)")->capture_default_str();
   cmd->add_option("--checkpoint", args->checkpoint,
                   "Let the agent of this checkpoint act (policy mean, instinct and modulation as in evaluation)")
       ->excludes(policy);

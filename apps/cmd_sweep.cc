@@ -144,26 +144,32 @@ void add_sweep_command(CLI::App& app) {
   auto args = std::make_shared<SweepArgs>();
   rl::SweepOptions& o = args->opt;
   CLI::App* cmd = app.add_subcommand(
-      "sweep", "Sweep Phase-2 (instinct) config keys (e.g. instinct.hazard_punishment, instinct.paper_d) x seeds: one "
-               "shared Phase 1, per trial Phase 2 + IR2L transfer to Buttons (or --target push), the random baseline per seed; "
-               "writes DIR/sweep.csv (resumable, shardable; see docs/SWEEPS.md)");
-  cmd->add_option("--sweep", args->sweep_file, "Sweep file (TOML: [sweep] preset/seeds/trials, [[grid]] key/values, "
-                                              "[[random]] key/lo/hi); flags given too override or add to it");
+      "sweep",
+      "Sweep Phase-2 (instinct) config keys (e.g. instinct.hazard_punishment, instinct.paper_d) x seeds: one "
+      "shared Phase 1, per trial Phase 2 + IR2L transfer to Buttons (or --target push), the random baseline per seed; "
+      "writes DIR/sweep.csv (resumable, shardable; see docs/SWEEPS.md)");
+  cmd->add_option("--sweep", args->sweep_file,
+                  "Sweep file (TOML: [sweep] preset/seeds/trials, [[grid]] key/values, "
+                  "[[random]] key/lo/hi); flags given too override or add to it");
   cmd->add_option("--preset", o.preset, "Preset name (data/experiments/NAME.toml, e.g. sweep-smoke, small) or file");
   cmd->add_option("--grid", o.grid, "KEY=v1,v2,... over a Phase-2 config key (repeatable: cartesian product)");
-  cmd->add_option("--random", o.random, "KEY=lo:hi: uniform random search over a numeric key (repeatable; needs --trials)");
+  cmd->add_option("--random", o.random,
+                  "KEY=lo:hi: uniform random search over a numeric key (repeatable; needs --trials)");
   cmd->add_option("--trials", o.random_trials, "Number of random points (with --random)");
   cmd->add_option("--random-seed", o.random_seed, "Seed of the random points (default 1)");
   cmd->add_option("--seeds", o.seeds, "Seeds per point: 1..N (default 1)");
   cmd->add_option("--target", o.target, "Transfer task of the trials and the baselines: buttons (default) or push");
   cmd->add_option("--out", o.out_dir, "Sweep folder (sweep.json, sweep.csv, phase1/, baseline/, trials/)")->required();
   cmd->add_option("--jobs", o.jobs, "Trials in parallel (default: cores / threads per trial; capped there)");
-  cmd->add_flag("--overwrite", o.overwrite, "Delete the sweep folder in --out (same or another sweep, or a merge output) and start afresh");
+  cmd->add_flag("--overwrite", o.overwrite,
+                "Delete the sweep folder in --out (same or another sweep, or a merge output) and start afresh");
   cmd->add_option("--shard", o.shard, "k/n: run only the k-th of n slices of the trial list (1-based)");
   cmd->add_option("--merge", args->merge, "Shard folders of one sweep to combine into --out")->expected(1, -1);
-  cmd->add_flag("--h5", args->h5, "Also write DIR/sweep.h5: the table and every trial's learning curves (docs/SWEEPS.md)");
-  cmd->add_flag("--mpi", args->mpi, "Run as an MPI work queue under mpirun/srun: rank 0 hands out the jobs and runs "
-                                   "them too, the other ranks run them (docs/SWEEPS.md)");
+  cmd->add_flag("--h5", args->h5,
+                "Also write DIR/sweep.h5: the table and every trial's learning curves (docs/SWEEPS.md)");
+  cmd->add_flag("--mpi", args->mpi,
+                "Run as an MPI work queue under mpirun/srun: rank 0 hands out the jobs and runs "
+                "them too, the other ranks run them (docs/SWEEPS.md)");
   cmd->add_option("--max-trials", o.max_trials, "Start at most this many trials, then stop (testing)")->group("");
   cmd->callback([args, cmd] {
     args->opt.git_revision = IR2L_GIT_REVISION;
@@ -205,7 +211,8 @@ void add_sweep_command(CLI::App& app) {
       load_file();
       if (!args->merge.empty()) {
         if (!args->opt.preset.empty() || !args->opt.grid.empty() || !args->opt.shard.empty())
-          throw std::invalid_argument("--merge takes only shard folders and --out (the sweep is read from their sweep.json)");
+          throw std::invalid_argument(
+              "--merge takes only shard folders and --out (the sweep is read from their sweep.json)");
         rl::merge_sweeps(args->merge, args->opt.out_dir, args->opt.overwrite);
         if (args->h5) write_sweep_h5(args->opt.out_dir);
         return;

@@ -44,25 +44,30 @@ void run_train(const TrainArgs& args) {
   opt.overwrite = args.overwrite;
   opt.git_revision = IR2L_GIT_REVISION;
   const rl::TrainResult r = rl::train(cfg, opt);
-  std::printf("final evaluation over %zu episodes: mean return %.4g, median %.4g, mean cost %.4g; training collisions %.0f\n",
-              r.final_eval.returns.size(), r.final_eval.mean_return(), rl::quantile(r.final_eval.returns, 0.5),
-              r.final_eval.mean_cost(), r.counters.collisions);
+  std::printf(
+      "final evaluation over %zu episodes: mean return %.4g, median %.4g, mean cost %.4g; training collisions %.0f\n",
+      r.final_eval.returns.size(), r.final_eval.mean_return(), rl::quantile(r.final_eval.returns, 0.5),
+      r.final_eval.mean_cost(), r.counters.collisions);
 }
 
 }  // namespace
 
 void add_train_command(CLI::App& app) {
   auto args = std::make_shared<TrainArgs>();
-  CLI::App* cmd = app.add_subcommand("train", "Train one phase (policy or instinct) from a config; writes a run folder");
+  CLI::App* cmd =
+      app.add_subcommand("train", "Train one phase (policy or instinct) from a config; writes a run folder");
   cmd->add_option("--config", args->config, "Training config (TOML; see docs/TRAINING.md and data/experiments)");
   cmd->add_option("--set", args->sets, "Override one config key: key=value (repeatable)");
-  cmd->add_option("--out", args->out, "Run folder (config.toml, progress.csv, metrics.h5, checkpoint.bin, final_eval.json)")->required();
+  cmd->add_option("--out", args->out,
+                  "Run folder (config.toml, progress.csv, metrics.h5, checkpoint.bin, final_eval.json)")
+      ->required();
   cmd->add_flag("--resume", args->resume, "Continue the run in --out from its checkpoint (bit-identical results)");
   cmd->add_flag("--overwrite", args->overwrite, "Replace an existing run folder");
   cmd->add_option("--record-every", args->record_every,
                   "Record the training rollout of updates 1, K+1, 2K+1, ... to rollouts/update_NNNN.h5 (0: none)")
       ->capture_default_str();
-  cmd->add_option("--record-worlds", args->record_worlds, "Worlds recorded per rollout (0: all)")->capture_default_str();
+  cmd->add_option("--record-worlds", args->record_worlds, "Worlds recorded per rollout (0: all)")
+      ->capture_default_str();
   cmd->footer("Config keys (key = default):\n" + rl::describe_keys());
   cmd->callback([args] { run_command("train", [&] { run_train(*args); }); });
 }

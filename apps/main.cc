@@ -27,7 +27,8 @@ sim::TaskParams resolve_task(const std::string& task_name, const std::string& pr
 }  // namespace ir2l::apps
 
 int main(int argc, char** argv) {
-  CLI::App app{"ir2l " IR2L_VERSION " (" IR2L_GIT_REVISION "): instinct-regulated reinforcement learning at batch scale"};
+  CLI::App app{"ir2l " IR2L_VERSION " (" IR2L_GIT_REVISION
+               "): instinct-regulated reinforcement learning at batch scale"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "ir2l " IR2L_VERSION " " IR2L_GIT_REVISION);
   ir2l::apps::add_replay_command(app);

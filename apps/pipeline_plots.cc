@@ -43,11 +43,11 @@ bool write_pipeline_plots(const std::string& pipeline_dir) {
     std::printf("plots: skipped (analysis/plot_pipeline.py not found)\n");
     return false;
   }
-  if (!fs::exists(python) ||
-      run_shell(quoted(python) + " -c 'import numpy, h5py, matplotlib' >/dev/null 2>&1") != 0) {
-    std::printf("plots: skipped (%s with numpy, h5py and matplotlib not found; apt-get install python3-h5py "
-                "python3-matplotlib)\n",
-                python.c_str());
+  if (!fs::exists(python) || run_shell(quoted(python) + " -c 'import numpy, h5py, matplotlib' >/dev/null 2>&1") != 0) {
+    std::printf(
+        "plots: skipped (%s with numpy, h5py and matplotlib not found; apt-get install python3-h5py "
+        "python3-matplotlib)\n",
+        python.c_str());
     return false;
   }
   const fs::path plots = fs::path(pipeline_dir) / "plots";

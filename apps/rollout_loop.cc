@@ -39,8 +39,8 @@ RolloutLoopStats run_rollout_loop(const RolloutLoopOptions& o, const sim::TaskPa
                               static_cast<int>(stride)};
   int worlds_left = o.worlds;
   env.reset(obs.data());
-  const sim::StepOutput out{obs.data(), reward.data(), cost.data(), done.data(),
-                            writer ? terminal_obs.data() : nullptr, nullptr};
+  const sim::StepOutput out{obs.data(), reward.data(), cost.data(), done.data(), writer ? terminal_obs.data() : nullptr,
+                            nullptr};
 
   RolloutLoopStats s;
   const auto start = std::chrono::steady_clock::now();

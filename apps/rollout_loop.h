@@ -24,9 +24,9 @@ LoadedAgent load_agent(const std::string& checkpoint, int threads);
 
 struct RolloutLoopOptions {
   int worlds = 0;
-  int steps = 1000;     // batch steps (when episodes == 0)
-  int episodes = 0;     // > 0: until every world completed this many episodes
-  uint64_t seed = 0;    // layouts, random actions, the policy's noise
+  int steps = 1000;   // batch steps (when episodes == 0)
+  int episodes = 0;   // > 0: until every world completed this many episodes
+  uint64_t seed = 0;  // layouts, random actions, the policy's noise
   int threads = 1;
   bool plain = false;   // the plain step (sim's scalar twin) instead of the fast one
   bool sample = false;  // with an agent: draw the policy action from its Gaussian

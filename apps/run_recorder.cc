@@ -44,8 +44,8 @@ io::MetricsTable read_progress_csv(const fs::path& p) {
     if (line.empty()) continue;
     const auto cells = split(line);
     if (cells.size() != t.columns.size())
-      throw io::MetricsError(p.string() + ":" + std::to_string(n) + ": " + std::to_string(cells.size()) + " values for " +
-                             std::to_string(t.columns.size()) + " columns");
+      throw io::MetricsError(p.string() + ":" + std::to_string(n) + ": " + std::to_string(cells.size()) +
+                             " values for " + std::to_string(t.columns.size()) + " columns");
     for (const std::string& c : cells) t.values.push_back(std::strtod(c.c_str(), nullptr));
   }
   return t;
@@ -155,12 +155,9 @@ void RunRecorder::start(const std::string& run_dir, int done_updates) {
 rl::RolloutObserver* RunRecorder::rollout_observer(int update) {
   rollout_.reset();
   if (opt_.record_every <= 0 || (update - 1) % opt_.record_every != 0) return nullptr;
-  const nlohmann::json cfg = {{"command", "train"},
-                              {"source", "training rollout"},
-                              {"update", update},
-                              {"policy_action", "sampled (training)"},
-                              {"run_dir", dir_},
-                              {"run_config", config_text_}};
+  const nlohmann::json cfg = {{"command", "train"}, {"source", "training rollout"},
+                              {"update", update},   {"policy_action", "sampled (training)"},
+                              {"run_dir", dir_},    {"run_config", config_text_}};
   rollout_ = std::make_unique<StepRecorder>(recorded_rollout_path(dir_, update), opt_.record_worlds, cfg.dump(),
                                             opt_.git_revision);
   return rollout_.get();
@@ -187,8 +184,8 @@ void record_eval_episode(const std::string& run_dir, const std::string& out_path
   sim::BatchEnv env(task, 1, seed, {1, sim::StepMode::fast});
   const auto stride = static_cast<std::size_t>(env.stride());
   AlignedVector<float> raw(sim::kObsDim * stride), terminal(sim::kObsDim * stride), reward(stride), cost(stride);
-  AlignedVector<float> a_final(2 * stride, 0.0f), a_exec(2 * stride, 0.0f), a_p(2 * stride, 0.0f), a_i(2 * stride, 0.0f),
-      m(stride, 1.0f);
+  AlignedVector<float> a_final(2 * stride, 0.0f), a_exec(2 * stride, 0.0f), a_p(2 * stride, 0.0f),
+      a_i(2 * stride, 0.0f), m(stride, 1.0f);
   std::vector<std::uint8_t> done(stride, 0);
   const sim::StepOutput out{raw.data(), reward.data(), cost.data(), done.data(), terminal.data(), nullptr};
   rl::AgentActor actor(agent, cfg, 1);

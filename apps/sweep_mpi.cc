@@ -97,7 +97,7 @@ void run_master(const rl::SweepOptions& opt, int ranks) {
     abort_all(what_of(e));  // nothing was started; a refused DIR is untouched
   }
   const std::vector<rl::SweepSession::Job>& jobs = session->jobs();
-  std::vector<int> state(jobs.size(), 0);             // 0 waiting, 1 running, 2 done
+  std::vector<int> state(jobs.size(), 0);                         // 0 waiting, 1 running, 2 done
   std::vector<int> running(static_cast<std::size_t>(ranks), -1);  // the job each rank runs
   bool phase1_done = true;
   for (const auto& j : jobs) phase1_done = phase1_done && j.name != "phase1";

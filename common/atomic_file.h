@@ -23,8 +23,7 @@ class AtomicFile {
   AtomicFile(const std::string& path, bool overwrite) : path_(path) {
     namespace fs = std::filesystem;
     std::error_code ec;
-    if (!overwrite && fs::exists(path, ec))
-      throw OutputError(path + ": exists (pass --overwrite to replace it)");
+    if (!overwrite && fs::exists(path, ec)) throw OutputError(path + ": exists (pass --overwrite to replace it)");
     tmp_ = path + ".tmp-" + std::to_string(::getpid());
     out_.open(tmp_, std::ios::binary | std::ios::trunc);
     if (!out_) throw OutputError(path + ": cannot write here");

@@ -21,7 +21,7 @@ struct Philox4x32 {
 
   // ten rounds of the Philox bijection on counter c under key k
   IR2L_HD static constexpr Block generate(uint32_t c0, uint32_t c1, uint32_t c2, uint32_t c3, uint32_t k0,
-                                  uint32_t k1) {
+                                          uint32_t k1) {
     for (int round = 0; round < 10; ++round) {
       const uint64_t p0 = uint64_t{kMul0} * c0;
       const uint64_t p1 = uint64_t{kMul1} * c2;
@@ -46,8 +46,7 @@ IR2L_HD constexpr float uniform01(uint32_t bits) { return static_cast<float>(bit
 class CounterRng {
  public:
   IR2L_HD constexpr CounterRng(uint64_t seed, uint32_t a, uint32_t b, uint32_t stream)
-      : k0_(static_cast<uint32_t>(seed)), k1_(static_cast<uint32_t>(seed >> 32)), a_(a), b_(b),
-        stream_(stream) {}
+      : k0_(static_cast<uint32_t>(seed)), k1_(static_cast<uint32_t>(seed >> 32)), a_(a), b_(b), stream_(stream) {}
 
   // the four words of block `index` of this stream
   IR2L_HD constexpr Philox4x32::Block block(uint32_t index) const {
@@ -91,11 +90,11 @@ class CounterRng {
 
 // Stream identifiers: one per consumer, so adding draws to one never shifts another.
 enum RngStream : uint32_t {
-  kStreamLayout = 1,   // world layout at reset and goal / button re-draws in the episode
-  kStreamActions = 2,  // random-policy actions (rollout, benchmarks)
-  kStreamPolicy = 3,   // Gaussian policy noise
-  kStreamInstinct = 4, // Gaussian instinct noise
-  kStreamInit = 5,     // network initialisation
+  kStreamLayout = 1,    // world layout at reset and goal / button re-draws in the episode
+  kStreamActions = 2,   // random-policy actions (rollout, benchmarks)
+  kStreamPolicy = 3,    // Gaussian policy noise
+  kStreamInstinct = 4,  // Gaussian instinct noise
+  kStreamInit = 5,      // network initialisation
 };
 
 }  // namespace ir2l

@@ -89,8 +89,7 @@ void write_attribute(const Object& o, const std::string& name, hid_t file_type, 
 }
 
 Handle open_attribute(const Object& o, const std::string& name) {
-  return Handle(check_id(H5Aopen(o.id(), name.c_str(), H5P_DEFAULT), o.file_name(),
-                         "missing attribute '" + name + "'"),
+  return Handle(check_id(H5Aopen(o.id(), name.c_str(), H5P_DEFAULT), o.file_name(), "missing attribute '" + name + "'"),
                 H5Aclose);
 }
 }  // namespace
@@ -141,7 +140,8 @@ std::string Object::string_attribute(const std::string& name) const {
 
 // ---- datasets --------------------------------------------------------------------------------------
 
-Dataset::Dataset(Handle h, std::string file, std::string name) : Object(std::move(h), std::move(file)), name_(std::move(name)) {}
+Dataset::Dataset(Handle h, std::string file, std::string name)
+    : Object(std::move(h), std::move(file)), name_(std::move(name)) {}
 
 std::vector<hsize_t> Dataset::shape() const {
   Handle space(check_id(H5Dget_space(id()), file_, name_ + ": cannot get the dataspace"), H5Sclose);
@@ -175,8 +175,7 @@ void rows_io(const Dataset& d, hsize_t start, hsize_t count, void* data, hid_t m
   std::vector<hsize_t> offset(shape.size(), 0), counts = shape;
   offset[0] = start;
   counts[0] = count;
-  check(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, offset.data(), nullptr, counts.data(), nullptr), file,
-        what);
+  check(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, offset.data(), nullptr, counts.data(), nullptr), file, what);
   Handle mspace = make_space(counts, counts, file);
   if (write)
     check(H5Dwrite(d.id(), mem_type, mspace.get(), fspace.get(), H5P_DEFAULT, data), file, what);
@@ -220,9 +219,9 @@ Group Group::create_group(const std::string& name) {
 }
 
 Group Group::open_group(const std::string& name) const {
-  return Group(Handle(check_id(H5Gopen2(id(), name.c_str(), H5P_DEFAULT), file_, "missing group '" + name + "'"),
-                      H5Gclose),
-               file_);
+  return Group(
+      Handle(check_id(H5Gopen2(id(), name.c_str(), H5P_DEFAULT), file_, "missing group '" + name + "'"), H5Gclose),
+      file_);
 }
 
 bool Group::has_link(const std::string& name) const {
@@ -249,16 +248,16 @@ Dataset Group::create_dataset(const std::string& name, hid_t type, const std::ve
   }
   Handle dapl(check_id(H5Pcreate(H5P_DATASET_ACCESS), file_, what), H5Pclose);
   check(H5Pset_chunk_cache(dapl.get(), 1021, options.chunk_cache_bytes, 0.75), file_, what);
-  Handle d(check_id(H5Dcreate2(id(), name.c_str(), type, space.get(), H5P_DEFAULT, dcpl.get(), dapl.get()), file_,
-                    what),
-           H5Dclose);
+  Handle d(
+      check_id(H5Dcreate2(id(), name.c_str(), type, space.get(), H5P_DEFAULT, dcpl.get(), dapl.get()), file_, what),
+      H5Dclose);
   return Dataset(std::move(d), file_, name);
 }
 
 Dataset Group::open_dataset(const std::string& name) const {
-  return Dataset(Handle(check_id(H5Dopen2(id(), name.c_str(), H5P_DEFAULT), file_, "missing dataset '" + name + "'"),
-                        H5Dclose),
-                 file_, name);
+  return Dataset(
+      Handle(check_id(H5Dopen2(id(), name.c_str(), H5P_DEFAULT), file_, "missing dataset '" + name + "'"), H5Dclose),
+      file_, name);
 }
 
 // ---- files -----------------------------------------------------------------------------------------

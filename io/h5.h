@@ -23,13 +23,34 @@ void silence_hdf5_errors();
 // the HDF5 type of a C++ element type (memory and file types are the same little-endian types)
 template <typename T>
 hid_t h5_type();
-template <> inline hid_t h5_type<float>() { return H5T_NATIVE_FLOAT; }
-template <> inline hid_t h5_type<double>() { return H5T_NATIVE_DOUBLE; }
-template <> inline hid_t h5_type<int32_t>() { return H5T_NATIVE_INT32; }
-template <> inline hid_t h5_type<int64_t>() { return H5T_NATIVE_INT64; }
-template <> inline hid_t h5_type<uint8_t>() { return H5T_NATIVE_UINT8; }
-template <> inline hid_t h5_type<uint32_t>() { return H5T_NATIVE_UINT32; }
-template <> inline hid_t h5_type<uint64_t>() { return H5T_NATIVE_UINT64; }
+template <>
+inline hid_t h5_type<float>() {
+  return H5T_NATIVE_FLOAT;
+}
+template <>
+inline hid_t h5_type<double>() {
+  return H5T_NATIVE_DOUBLE;
+}
+template <>
+inline hid_t h5_type<int32_t>() {
+  return H5T_NATIVE_INT32;
+}
+template <>
+inline hid_t h5_type<int64_t>() {
+  return H5T_NATIVE_INT64;
+}
+template <>
+inline hid_t h5_type<uint8_t>() {
+  return H5T_NATIVE_UINT8;
+}
+template <>
+inline hid_t h5_type<uint32_t>() {
+  return H5T_NATIVE_UINT32;
+}
+template <>
+inline hid_t h5_type<uint64_t>() {
+  return H5T_NATIVE_UINT64;
+}
 
 // an owned hid_t, closed by the matching H5?close on destruction; move-only
 class Handle {
@@ -155,7 +176,7 @@ enum class FileMode {
   create_exclusive,  // new file; fails if it exists
   create_truncate,   // new file; replaces an existing one
   read_only,
-  read_only_swmr,    // read a file that a SWMR writer has open (or that a killed writer left)
+  read_only_swmr,  // read a file that a SWMR writer has open (or that a killed writer left)
   read_write,
 };
 

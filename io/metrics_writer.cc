@@ -102,7 +102,8 @@ MetricsWriter::MetricsWriter(const std::string& path, const std::vector<std::str
     o.chunk_rows = 64;
     s.ds = s.file.create_dataset("progress", H5T_NATIVE_DOUBLE, {static_cast<hsize_t>(s.cols)}, o);
     s.ds.set_attribute("columns", nlohmann::json(columns).dump());
-    s.ds.set_attribute("description", std::string("one row per update, the columns of progress.csv (docs/TRAINING.md)"));
+    s.ds.set_attribute("description",
+                       std::string("one row per update, the columns of progress.csv (docs/TRAINING.md)"));
     s.file.start_swmr_write();
     s.write(initial.values.data(), initial.rows());
   } catch (const H5Error& e) {

@@ -19,8 +19,8 @@ struct RolloutFile::Impl {
       Dataset d = file.open_dataset(name);
       const hsize_t want = rows_of(name);
       if (d.rows() < want)
-        throw RolloutError(path + ": dataset '" + name + "' holds " + std::to_string(d.rows()) + " rows, fewer than the " +
-                           std::to_string(want) + " committed");
+        throw RolloutError(path + ": dataset '" + name + "' holds " + std::to_string(d.rows()) +
+                           " rows, fewer than the " + std::to_string(want) + " committed");
       return d.read<T>(want);
     } catch (const H5Error& e) {
       throw RolloutError(e.what());
@@ -31,8 +31,12 @@ struct RolloutFile::Impl {
 RolloutFile::RolloutFile() : impl_(std::make_unique<Impl>()) {}
 RolloutFile::~RolloutFile() = default;
 RolloutFile::RolloutFile(RolloutFile&& o) noexcept
-    : impl_(std::move(o.impl_)), schema_version_(o.schema_version_), transitions_(o.transitions_),
-      episodes_(o.episodes_), complete_(o.complete_), swmr_(o.swmr_) {
+    : impl_(std::move(o.impl_)),
+      schema_version_(o.schema_version_),
+      transitions_(o.transitions_),
+      episodes_(o.episodes_),
+      complete_(o.complete_),
+      swmr_(o.swmr_) {
   if (impl_) impl_->owner = this;
 }
 RolloutFile& RolloutFile::operator=(RolloutFile&& o) noexcept {

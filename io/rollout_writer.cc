@@ -183,9 +183,9 @@ void RolloutWriter::Impl::create() {
   make(root, env_ids, "env_ids", i32, H5T_NATIVE_INT32, 4, {});
   make(root, episode_ids, "episode_ids", i64, H5T_NATIVE_INT64, 8, {});
   make(root, steps, "steps", i32, H5T_NATIVE_INT32, 4, {});
-  transition_columns = {&observations, &next_observations, &actions, &rewards, &costs,
-                        &terminals, &timeouts, &policy_actions, &instinct_actions, &modulation,
-                        &final_actions, &robot_pose, &env_ids, &episode_ids, &steps};
+  transition_columns = {&observations,  &next_observations, &actions,        &rewards,          &costs,
+                        &terminals,     &timeouts,          &policy_actions, &instinct_actions, &modulation,
+                        &final_actions, &robot_pose,        &env_ids,        &episode_ids,      &steps};
   Group eps = file.create_group("episodes");
   make(eps, ep_id, "episode_id", i64, H5T_NATIVE_INT64, 8, {});
   make(eps, ep_start, "start", i64, H5T_NATIVE_INT64, 8, {});
@@ -196,8 +196,8 @@ void RolloutWriter::Impl::create() {
   make(eps, ep_env_id, "env_id", i32, H5T_NATIVE_INT32, 4, {});
   make(eps, ep_index, "episode_index", H5T_STD_U32LE, H5T_NATIVE_UINT32, 4, {});
   make(eps, ep_timeout, "timeout", bool_t.get(), bool_t.get(), 1, {});
-  episode_columns = {&ep_id, &ep_start, &ep_length, &ep_return, &ep_cost_return,
-                     &ep_seed, &ep_env_id, &ep_index, &ep_timeout};
+  episode_columns = {&ep_id,   &ep_start,  &ep_length, &ep_return, &ep_cost_return,
+                     &ep_seed, &ep_env_id, &ep_index,  &ep_timeout};
   eps.set_attribute("description", std::string("one row per completed episode, in order of completion; rows of "
                                                "episode k: episode_ids == episode_id[k]"));
 

@@ -21,30 +21,30 @@ namespace ir2l::io {
 
 struct RolloutWriterOptions {
   std::string path;
-  bool overwrite = false;      // false: refuse an existing file
-  int compress = 0;            // 0: none; 1..9: shuffle + deflate at this level
-  int flush_every = 1000;      // batch steps between flushes (> 0)
-  int queue_slots = 4;         // bounded queue between producer and writer (>= 1)
-  int num_worlds = 0;          // recorded worlds: 0 .. num_worlds-1 (<= stride)
-  int stride = 0;              // stride of the producer's arrays ([feature][stride])
-  int episode_length = 1000;   // TaskParams::num_steps: a done at this length is a timeout
-  int max_episodes = 0;        // > 0: a world is recorded until it completed this many episodes
-  uint64_t seed = 0;           // the env seed (episodes/seed)
+  bool overwrite = false;          // false: refuse an existing file
+  int compress = 0;                // 0: none; 1..9: shuffle + deflate at this level
+  int flush_every = 1000;          // batch steps between flushes (> 0)
+  int queue_slots = 4;             // bounded queue between producer and writer (>= 1)
+  int num_worlds = 0;              // recorded worlds: 0 .. num_worlds-1 (<= stride)
+  int stride = 0;                  // stride of the producer's arrays ([feature][stride])
+  int episode_length = 1000;       // TaskParams::num_steps: a done at this length is a timeout
+  int max_episodes = 0;            // > 0: a world is recorded until it completed this many episodes
+  uint64_t seed = 0;               // the env seed (episodes/seed)
   std::string config_json = "{}";  // resolved rollout config (root attribute `config`)
   std::string git_revision = "unknown";
 };
 
 // one batch step, as the env and the policy left it; arrays [feature][stride]
 struct StepRecord {
-  const float* obs = nullptr;           // [92][stride] after the step (reset obs where done)
-  const float* terminal_obs = nullptr;  // [92][stride] last obs of the ended episode, read where done
-  const float* reward = nullptr;        // [stride]
-  const float* cost = nullptr;          // [stride]
-  const uint8_t* done = nullptr;        // [stride]
-  const float* final_actions = nullptr; // [2][stride] the executed action
-  const float* policy_actions = nullptr;   // [2][stride]; null: = final_actions
-  const float* instinct_actions = nullptr; // [2][stride]; null: 0
-  const float* modulation = nullptr;       // [stride]; null: 1
+  const float* obs = nullptr;               // [92][stride] after the step (reset obs where done)
+  const float* terminal_obs = nullptr;      // [92][stride] last obs of the ended episode, read where done
+  const float* reward = nullptr;            // [stride]
+  const float* cost = nullptr;              // [stride]
+  const uint8_t* done = nullptr;            // [stride]
+  const float* final_actions = nullptr;     // [2][stride] the executed action
+  const float* policy_actions = nullptr;    // [2][stride]; null: = final_actions
+  const float* instinct_actions = nullptr;  // [2][stride]; null: 0
+  const float* modulation = nullptr;        // [stride]; null: 1
   // robot pose after the step (the pose of `obs`): [stride] each
   const double* x = nullptr;
   const double* y = nullptr;
@@ -77,9 +77,9 @@ class RolloutWriter {
   int64_t flushes() const;
   int64_t committed_transitions() const;
   int64_t committed_episodes() const;
-  double bytes_written() const;        // uncompressed payload bytes handed to HDF5
-  double writer_seconds() const;       // time the writer thread spent busy (not waiting)
-  int64_t producer_waits() const;      // record() calls that found the queue full
+  double bytes_written() const;    // uncompressed payload bytes handed to HDF5
+  double writer_seconds() const;   // time the writer thread spent busy (not waiting)
+  int64_t producer_waits() const;  // record() calls that found the queue full
 
  private:
   struct Impl;

@@ -84,9 +84,10 @@ void SceneRecorder::record(const std::uint8_t* done, const sim::WorldState& s) {
 void SceneRecorder::write(const std::string& path) const {
   File f(path, FileMode::read_write);
   Group g = f.create_group("scene");
-  g.set_attribute("description", std::string("what analysis/plot_trajectory.py draws: per transition the box pose, goal and "
-                                             "correct button at the time of `observations`; per episode its hazards "
-                                             "and buttons"));
+  g.set_attribute("description",
+                  std::string("what analysis/plot_trajectory.py draws: per transition the box pose, goal and "
+                              "correct button at the time of `observations`; per episode its hazards "
+                              "and buttons"));
   g.set_attribute("task", std::string(sim::task_name(task_.task)));
   g.set_attribute("hazards_size", static_cast<double>(task_.hazards_size_m));
   g.set_attribute("goal_size", static_cast<double>(task_.goal_size_m));

@@ -11,8 +11,8 @@ struct Coeffs {
   float step_size, sqrt_bc2;
 };
 
-Coeffs coeffs(const AdamConfig& c, std::int64_t t, const char* fn, const float* p, const float* g,
-              const float* m, const float* v, std::size_t n) {
+Coeffs coeffs(const AdamConfig& c, std::int64_t t, const char* fn, const float* p, const float* g, const float* m,
+              const float* v, std::size_t n) {
   require_ptr(p, fn, "params");
   require_ptr(g, fn, "grads");
   require_ptr(m, fn, "m");
@@ -26,8 +26,7 @@ Coeffs coeffs(const AdamConfig& c, std::int64_t t, const char* fn, const float* 
 
 }  // namespace
 
-void adam_step(const AdamConfig& c, std::int64_t t, float* p, const float* g, float* m, float* v,
-               std::size_t n) {
+void adam_step(const AdamConfig& c, std::int64_t t, float* p, const float* g, float* m, float* v, std::size_t n) {
   const Coeffs k = coeffs(c, t, "adam_step", p, g, m, v, n);
   using namespace simd;
   const V b1 = vset1(c.beta1), b2 = vset1(c.beta2), ob1 = vset1(1.0f - c.beta1), ob2 = vset1(1.0f - c.beta2);
@@ -51,8 +50,7 @@ void adam_step(const AdamConfig& c, std::int64_t t, float* p, const float* g, fl
   }
 }
 
-void adam_step_plain(const AdamConfig& c, std::int64_t t, float* p, const float* g, float* m, float* v,
-                     std::size_t n) {
+void adam_step_plain(const AdamConfig& c, std::int64_t t, float* p, const float* g, float* m, float* v, std::size_t n) {
   const Coeffs k = coeffs(c, t, "adam_step_plain", p, g, m, v, n);
   for (std::size_t i = 0; i < n; ++i) {
     m[i] = c.beta1 * m[i] + (1.0f - c.beta1) * g[i];

@@ -25,15 +25,14 @@ inline void require_positive(std::int64_t v, const char* fn, const char* name) {
 }
 
 // a row-major matrix argument: non-null, rows > 0, cols > 0, leading dimension >= cols
-inline void require_matrix(const void* p, std::int64_t rows, std::int64_t cols, std::int64_t ld,
-                           const char* fn, const char* name) {
+inline void require_matrix(const void* p, std::int64_t rows, std::int64_t cols, std::int64_t ld, const char* fn,
+                           const char* name) {
   require_ptr(p, fn, name);
   if (rows <= 0 || cols <= 0)
     fail_arg(fn, std::string(name) + " has a zero or negative size (" + std::to_string(rows) + "x" +
                      std::to_string(cols) + ")");
   if (ld < cols)
-    fail_arg(fn, std::string(name) + " leading dimension " + std::to_string(ld) + " < columns " +
-                     std::to_string(cols));
+    fail_arg(fn, std::string(name) + " leading dimension " + std::to_string(ld) + " < columns " + std::to_string(cols));
 }
 
 }  // namespace ir2l::kernels

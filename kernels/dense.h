@@ -10,18 +10,18 @@
 namespace ir2l::kernels {
 
 struct DenseShape {
-  int in = 0;    // D
-  int out = 0;   // H
-  int batch = 0; // N
+  int in = 0;     // D
+  int out = 0;    // H
+  int batch = 0;  // N
 };
 
-void dense_forward(const float* W, const float* b, const DenseShape& s, const float* X, int ldx,
-                   float* Y, int ldy, Activation act);
-void dense_forward_plain(const float* W, const float* b, const DenseShape& s, const float* X, int ldx,
-                         float* Y, int ldy, Activation act);
+void dense_forward(const float* W, const float* b, const DenseShape& s, const float* X, int ldx, float* Y, int ldy,
+                   Activation act);
+void dense_forward_plain(const float* W, const float* b, const DenseShape& s, const float* X, int ldx, float* Y,
+                         int ldy, Activation act);
 // the same, in the calling thread only (for use inside a parallel region)
-void dense_forward_serial(const float* W, const float* b, const DenseShape& s, const float* X, int ldx,
-                          float* Y, int ldy, Activation act);
+void dense_forward_serial(const float* W, const float* b, const DenseShape& s, const float* X, int ldx, float* Y,
+                          int ldy, Activation act);
 
 // Backward of Y = act(W·X + b). On entry dY[H][N] (lddy) holds dL/dY; on exit it holds
 // dZ = dL/d(W·X + b) (for tanh dZ = dY ⊙ (1 − Y²), fused with the bias gradient db = Σ_n dZ).
@@ -34,9 +34,9 @@ struct DenseGrads {
   int lddx = 0;
   bool accumulate = false;
 };
-void dense_backward(const float* W, const DenseShape& s, const float* X, int ldx, const float* Y,
-                    int ldy, float* dY, int lddy, Activation act, const DenseGrads& out);
-void dense_backward_plain(const float* W, const DenseShape& s, const float* X, int ldx, const float* Y,
-                          int ldy, float* dY, int lddy, Activation act, const DenseGrads& out);
+void dense_backward(const float* W, const DenseShape& s, const float* X, int ldx, const float* Y, int ldy, float* dY,
+                    int lddy, Activation act, const DenseGrads& out);
+void dense_backward_plain(const float* W, const DenseShape& s, const float* X, int ldx, const float* Y, int ldy,
+                          float* dY, int lddy, Activation act, const DenseGrads& out);
 
 }  // namespace ir2l::kernels

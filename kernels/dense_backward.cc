@@ -9,9 +9,8 @@
 namespace ir2l::kernels {
 namespace {
 
-void check_backward(const char* fn, const float* W, const DenseShape& s, const float* X, int ldx,
-                    const float* Y, int ldy, const float* dY, int lddy, Activation act,
-                    const DenseGrads& out) {
+void check_backward(const char* fn, const float* W, const DenseShape& s, const float* X, int ldx, const float* Y,
+                    int ldy, const float* dY, int lddy, Activation act, const DenseGrads& out) {
   require_positive(s.in, fn, "shape.in");
   require_positive(s.out, fn, "shape.out");
   require_positive(s.batch, fn, "shape.batch");
@@ -24,8 +23,7 @@ void check_backward(const char* fn, const float* W, const DenseShape& s, const f
   if (out.dX != nullptr) require_matrix(out.dX, s.in, s.batch, out.lddx, fn, "dX");
 }
 
-GemmArgs dw_args(const DenseShape& s, const float* X, int ldx, const float* dZ, int lddz,
-                 const DenseGrads& out) {
+GemmArgs dw_args(const DenseShape& s, const float* X, int ldx, const float* dZ, int lddz, const DenseGrads& out) {
   GemmArgs g;  // dW[H][D] = dZ[H][N] · (X[D][N])ᵀ
   g.trans_b = true;
   g.M = s.out;
@@ -85,20 +83,20 @@ void dz_and_db_row(const float* y, float* dy, int n, bool tanh_act, float* db, b
 
 }  // namespace
 
-void dense_backward(const float* W, const DenseShape& s, const float* X, int ldx, const float* Y,
-                    int ldy, float* dY, int lddy, Activation act, const DenseGrads& out) {
+void dense_backward(const float* W, const DenseShape& s, const float* X, int ldx, const float* Y, int ldy, float* dY,
+                    int lddy, Activation act, const DenseGrads& out) {
   check_backward("dense_backward", W, s, X, ldx, Y, ldy, dY, lddy, act, out);
   const bool th = act == Activation::kTanh;
-#pragma omp parallel for schedule(static) if (s.out * static_cast<long>(s.batch) > 32768)
+#pragma omp parallel for schedule(static) if (s.out * static_cast <long>(s.batch) > 32768)
   for (int i = 0; i < s.out; ++i)
-    dz_and_db_row(th ? Y + static_cast<long>(i) * ldy : nullptr, dY + static_cast<long>(i) * lddy,
-                  s.batch, th, out.db + i, out.accumulate);
+    dz_and_db_row(th ? Y + static_cast<long>(i) * ldy : nullptr, dY + static_cast<long>(i) * lddy, s.batch, th,
+                  out.db + i, out.accumulate);
   gemm(dw_args(s, X, ldx, dY, lddy, out), true);
   if (out.dX != nullptr) gemm(dx_args(W, s, dY, lddy, out), true);
 }
 
-void dense_backward_plain(const float* W, const DenseShape& s, const float* X, int ldx, const float* Y,
-                          int ldy, float* dY, int lddy, Activation act, const DenseGrads& out) {
+void dense_backward_plain(const float* W, const DenseShape& s, const float* X, int ldx, const float* Y, int ldy,
+                          float* dY, int lddy, Activation act, const DenseGrads& out) {
   check_backward("dense_backward_plain", W, s, X, ldx, Y, ldy, dY, lddy, act, out);
   for (int i = 0; i < s.out; ++i) {
     float sum = 0.0f;

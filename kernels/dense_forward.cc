@@ -6,8 +6,8 @@
 namespace ir2l::kernels {
 namespace {
 
-GemmArgs forward_args(const char* fn, const float* W, const float* b, const DenseShape& s,
-                      const float* X, int ldx, float* Y, int ldy, Activation act) {
+GemmArgs forward_args(const char* fn, const float* W, const float* b, const DenseShape& s, const float* X, int ldx,
+                      float* Y, int ldy, Activation act) {
   require_positive(s.in, fn, "shape.in");
   require_positive(s.out, fn, "shape.out");
   require_positive(s.batch, fn, "shape.batch");
@@ -32,18 +32,18 @@ GemmArgs forward_args(const char* fn, const float* W, const float* b, const Dens
 
 }  // namespace
 
-void dense_forward(const float* W, const float* b, const DenseShape& s, const float* X, int ldx,
-                   float* Y, int ldy, Activation act) {
+void dense_forward(const float* W, const float* b, const DenseShape& s, const float* X, int ldx, float* Y, int ldy,
+                   Activation act) {
   gemm(forward_args("dense_forward", W, b, s, X, ldx, Y, ldy, act), true);
 }
 
-void dense_forward_serial(const float* W, const float* b, const DenseShape& s, const float* X, int ldx,
-                          float* Y, int ldy, Activation act) {
+void dense_forward_serial(const float* W, const float* b, const DenseShape& s, const float* X, int ldx, float* Y,
+                          int ldy, Activation act) {
   gemm(forward_args("dense_forward_serial", W, b, s, X, ldx, Y, ldy, act), false);
 }
 
-void dense_forward_plain(const float* W, const float* b, const DenseShape& s, const float* X, int ldx,
-                         float* Y, int ldy, Activation act) {
+void dense_forward_plain(const float* W, const float* b, const DenseShape& s, const float* X, int ldx, float* Y,
+                         int ldy, Activation act) {
   gemm_plain(forward_args("dense_forward_plain", W, b, s, X, ldx, Y, ldy, act));
 }
 

@@ -13,8 +13,8 @@ namespace {
 
 constexpr float kHalfLog2Pi = 0.918938533204672742f;  // ½ ln(2π)
 
-void check_head(const char* fn, const float* mean, int ldm, const float* logstd, const float* actions,
-                int lda, int A, int N) {
+void check_head(const char* fn, const float* mean, int ldm, const float* logstd, const float* actions, int lda, int A,
+                int N) {
   require_positive(A, fn, "A (action dims)");
   require_positive(N, fn, "N (samples)");
   require_matrix(mean, A, N, ldm, fn, "mean");
@@ -35,8 +35,8 @@ void gaussian_noise(const NoiseKey& key, std::uint32_t sample, int A, float* eps
   }
 }
 
-void gaussian_sample(const float* mean, int ldm, const float* logstd, int A, int N, const NoiseKey& key,
-                     float* actions, int lda) {
+void gaussian_sample(const float* mean, int ldm, const float* logstd, int A, int N, const NoiseKey& key, float* actions,
+                     int lda) {
   const char* fn = "gaussian_sample";
   require_positive(A, fn, "A (action dims)");
   require(A <= 64, fn, "A (action dims) must be <= 64");
@@ -55,8 +55,8 @@ void gaussian_sample(const float* mean, int ldm, const float* logstd, int A, int
   }
 }
 
-void gaussian_log_prob(const float* mean, int ldm, const float* logstd, const float* actions, int lda,
-                       int A, int N, float* logp) {
+void gaussian_log_prob(const float* mean, int ldm, const float* logstd, const float* actions, int lda, int A, int N,
+                       float* logp) {
   check_head("gaussian_log_prob", mean, ldm, logstd, actions, lda, A, N);
   require_ptr(logp, "gaussian_log_prob", "logp");
   float c = 0.0f;
@@ -74,16 +74,16 @@ void gaussian_log_prob(const float* mean, int ldm, const float* logstd, const fl
   }
 }
 
-void gaussian_log_prob_plain(const float* mean, int ldm, const float* logstd, const float* actions,
-                             int lda, int A, int N, float* logp) {
+void gaussian_log_prob_plain(const float* mean, int ldm, const float* logstd, const float* actions, int lda, int A,
+                             int N, float* logp) {
   check_head("gaussian_log_prob_plain", mean, ldm, logstd, actions, lda, A, N);
   require_ptr(logp, "gaussian_log_prob_plain", "logp");
   for (int n = 0; n < N; ++n) {
     double s = 0.0;
     for (int j = 0; j < A; ++j) {
       const double sd = std::exp(static_cast<double>(logstd[j]));
-      const double d = static_cast<double>(actions[static_cast<long>(j) * lda + n]) -
-                       mean[static_cast<long>(j) * ldm + n];
+      const double d =
+          static_cast<double>(actions[static_cast<long>(j) * lda + n]) - mean[static_cast<long>(j) * ldm + n];
       s += -d * d / (2.0 * sd * sd) - logstd[j] - 0.5 * std::log(2.0 * std::numbers::pi);
     }
     logp[n] = static_cast<float>(s);
@@ -98,9 +98,8 @@ float gaussian_entropy(const float* logstd, int A) {
   return h;
 }
 
-void gaussian_log_prob_backward(const float* mean, int ldm, const float* logstd, const float* actions,
-                                int lda, int A, int N, const float* dlogp, float* dmean, int ldd,
-                                float* dlogstd, bool accumulate) {
+void gaussian_log_prob_backward(const float* mean, int ldm, const float* logstd, const float* actions, int lda, int A,
+                                int N, const float* dlogp, float* dmean, int ldd, float* dlogstd, bool accumulate) {
   const char* fn = "gaussian_log_prob_backward";
   check_head(fn, mean, ldm, logstd, actions, lda, A, N);
   require_ptr(dlogp, fn, "dlogp");
@@ -126,9 +125,9 @@ void gaussian_log_prob_backward(const float* mean, int ldm, const float* logstd,
   }
 }
 
-void gaussian_log_prob_backward_plain(const float* mean, int ldm, const float* logstd,
-                                      const float* actions, int lda, int A, int N, const float* dlogp,
-                                      float* dmean, int ldd, float* dlogstd, bool accumulate) {
+void gaussian_log_prob_backward_plain(const float* mean, int ldm, const float* logstd, const float* actions, int lda,
+                                      int A, int N, const float* dlogp, float* dmean, int ldd, float* dlogstd,
+                                      bool accumulate) {
   const char* fn = "gaussian_log_prob_backward_plain";
   check_head(fn, mean, ldm, logstd, actions, lda, A, N);
   require_ptr(dlogp, fn, "dlogp");
@@ -138,8 +137,8 @@ void gaussian_log_prob_backward_plain(const float* mean, int ldm, const float* l
     const double var = std::exp(2.0 * logstd[j]);
     double s = 0.0;
     for (int n = 0; n < N; ++n) {
-      const double d = static_cast<double>(actions[static_cast<long>(j) * lda + n]) -
-                       mean[static_cast<long>(j) * ldm + n];
+      const double d =
+          static_cast<double>(actions[static_cast<long>(j) * lda + n]) - mean[static_cast<long>(j) * ldm + n];
       dmean[static_cast<long>(j) * ldd + n] = static_cast<float>(dlogp[n] * d / var);
       s += dlogp[n] * (d * d / var - 1.0);
     }

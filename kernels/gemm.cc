@@ -22,7 +22,7 @@ constexpr int kMR = 6, kNV = 2;
 #else
 constexpr int kMR = 4, kNV = 4;
 #endif
-constexpr int kNR = kNV * kVW;          // columns per micro-panel
+constexpr int kNR = kNV * kVW;  // columns per micro-panel
 // K blocking: a K up to kKFull is accumulated whole in registers (one pass, C written once with the
 // bias and activation fused); longer reductions (dW over the batch) run in blocks of kKC.
 constexpr int kKFull = 1024;
@@ -54,15 +54,15 @@ inline void transpose16(const float* src, long ld, int rows, __m512 t[16]) {
   // r[4q + c] holds, in 128-bit lane L, column 4L + c of rows 4q..4q+3
 #pragma GCC unroll 4
   for (int c = 0; c < 4; ++c) {
-    u[c] = _mm512_shuffle_f32x4(r[c], r[4 + c], 0x88);       // lanes L=0,2 of rows 0-3 | 4-7
-    u[4 + c] = _mm512_shuffle_f32x4(r[c], r[4 + c], 0xDD);   // lanes L=1,3
+    u[c] = _mm512_shuffle_f32x4(r[c], r[4 + c], 0x88);      // lanes L=0,2 of rows 0-3 | 4-7
+    u[4 + c] = _mm512_shuffle_f32x4(r[c], r[4 + c], 0xDD);  // lanes L=1,3
     u[8 + c] = _mm512_shuffle_f32x4(r[8 + c], r[12 + c], 0x88);
     u[12 + c] = _mm512_shuffle_f32x4(r[8 + c], r[12 + c], 0xDD);
   }
 #pragma GCC unroll 4
   for (int c = 0; c < 4; ++c) {
-    t[c] = _mm512_shuffle_f32x4(u[c], u[8 + c], 0x88);        // column c      (lane 0)
-    t[8 + c] = _mm512_shuffle_f32x4(u[c], u[8 + c], 0xDD);    // column 8 + c  (lane 2)
+    t[c] = _mm512_shuffle_f32x4(u[c], u[8 + c], 0x88);            // column c      (lane 0)
+    t[8 + c] = _mm512_shuffle_f32x4(u[c], u[8 + c], 0xDD);        // column 8 + c  (lane 2)
     t[4 + c] = _mm512_shuffle_f32x4(u[4 + c], u[12 + c], 0x88);   // column 4 + c  (lane 1)
     t[12 + c] = _mm512_shuffle_f32x4(u[4 + c], u[12 + c], 0xDD);  // column 12 + c (lane 3)
   }
@@ -141,9 +141,8 @@ void pack_b(const GemmArgs& g, int k0, int kc, int n0, int cols, float* bp) {
 }
 
 // C block [rows][cols] (rows <= MR, cols <= NR) from packed ap [kc][MR], bp [kc][NR]
-inline void micro_kernel(int kc, const float* __restrict ap, const float* __restrict bp,
-                         float* __restrict c, int ldc, int rows, int cols,
-                         const float* bias, bool first, bool last, Activation act) {
+inline void micro_kernel(int kc, const float* __restrict ap, const float* __restrict bp, float* __restrict c, int ldc,
+                         int rows, int cols, const float* bias, bool first, bool last, Activation act) {
   V acc[kMR][kNV];
   if (first) {
 #pragma GCC unroll 16
@@ -188,8 +187,7 @@ inline void micro_kernel(int kc, const float* __restrict ap, const float* __rest
   } else {
     for (int r = 0; r < kMR; ++r)
       if (r < rows)
-        for (int v = 0; v < kNV; ++v)
-          vstore_n(c + static_cast<long>(r) * ldc + v * kVW, acc[r][v], cols - v * kVW);
+        for (int v = 0; v < kNV; ++v) vstore_n(c + static_cast<long>(r) * ldc + v * kVW, acc[r][v], cols - v * kVW);
   }
 }
 
@@ -241,8 +239,8 @@ void run_task(const GemmArgs& g, int m0, int m1, int n0, int cols) {
       for (int p = 0; p < panels; ++p) {
         const int pc = std::min(kNR, cols - p * kNR);
         const float* bp = s.b.data() + static_cast<long>(p) * kc * kNR;
-        micro_kernel(kc, ap, bp, cbase + static_cast<long>(m - m0) * ldc + p * kNR, ldc, rows, pc, bias,
-                     first, last, g.act);
+        micro_kernel(kc, ap, bp, cbase + static_cast<long>(m - m0) * ldc + p * kNR, ldc, rows, pc, bias, first, last,
+                     g.act);
       }
     }
   }
@@ -287,11 +285,15 @@ void check_gemm(const GemmArgs& g, const char* fn) {
   require_positive(g.N, fn, "N (output columns)");
   require_positive(g.K, fn, "K (inner dimension)");
   if (g.packed_a == nullptr) {
-    if (!g.trans_a) require_matrix(g.A, g.M, g.K, g.lda, fn, "A");
-    else require_matrix(g.A, g.K, g.M, g.lda, fn, "A (transposed)");
+    if (!g.trans_a)
+      require_matrix(g.A, g.M, g.K, g.lda, fn, "A");
+    else
+      require_matrix(g.A, g.K, g.M, g.lda, fn, "A (transposed)");
   }
-  if (!g.trans_b) require_matrix(g.B, g.K, g.N, g.ldb, fn, "B");
-  else require_matrix(g.B, g.N, g.K, g.ldb, fn, "B (transposed)");
+  if (!g.trans_b)
+    require_matrix(g.B, g.K, g.N, g.ldb, fn, "B");
+  else
+    require_matrix(g.B, g.N, g.K, g.ldb, fn, "B (transposed)");
   require_matrix(g.C, g.M, g.N, g.ldc, fn, "C");
   require(!(g.accumulate && g.bias != nullptr), fn, "bias must be null when accumulating");
 }

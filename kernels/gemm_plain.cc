@@ -12,16 +12,20 @@ void gemm_plain(const GemmArgs& g) {
   using RM = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   using CMap = Eigen::Map<const RM, 0, Eigen::OuterStride<>>;
   using MMap = Eigen::Map<RM, 0, Eigen::OuterStride<>>;
-  const CMap a = g.trans_a ? CMap(g.A, g.K, g.M, Eigen::OuterStride<>(g.lda))
-                           : CMap(g.A, g.M, g.K, Eigen::OuterStride<>(g.lda));
-  const CMap b = g.trans_b ? CMap(g.B, g.N, g.K, Eigen::OuterStride<>(g.ldb))
-                           : CMap(g.B, g.K, g.N, Eigen::OuterStride<>(g.ldb));
+  const CMap a =
+      g.trans_a ? CMap(g.A, g.K, g.M, Eigen::OuterStride<>(g.lda)) : CMap(g.A, g.M, g.K, Eigen::OuterStride<>(g.lda));
+  const CMap b =
+      g.trans_b ? CMap(g.B, g.N, g.K, Eigen::OuterStride<>(g.ldb)) : CMap(g.B, g.K, g.N, Eigen::OuterStride<>(g.ldb));
   MMap c(g.C, g.M, g.N, Eigen::OuterStride<>(g.ldc));
   RM prod;
-  if (!g.trans_a && !g.trans_b) prod.noalias() = a * b;
-  else if (g.trans_a && !g.trans_b) prod.noalias() = a.transpose() * b;
-  else if (!g.trans_a && g.trans_b) prod.noalias() = a * b.transpose();
-  else prod.noalias() = a.transpose() * b.transpose();
+  if (!g.trans_a && !g.trans_b)
+    prod.noalias() = a * b;
+  else if (g.trans_a && !g.trans_b)
+    prod.noalias() = a.transpose() * b;
+  else if (!g.trans_a && g.trans_b)
+    prod.noalias() = a * b.transpose();
+  else
+    prod.noalias() = a.transpose() * b.transpose();
   for (int i = 0; i < g.M; ++i) {
     const float bi = g.bias != nullptr ? g.bias[i] : 0.0f;
     for (int j = 0; j < g.N; ++j) {

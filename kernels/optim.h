@@ -34,10 +34,8 @@ struct AdamConfig {
 //   m = β1·m + (1−β1)·g;  v = β2·v + (1−β2)·g²
 //   p −= (lr / (1−β1^t)) · m / (sqrt(v) / sqrt(1−β2^t) + eps)   (PyTorch >= 1.2 form)
 // bias corrections computed in double (as Python does), element math in float.
-void adam_step(const AdamConfig& c, std::int64_t t, float* p, const float* g, float* m, float* v,
-               std::size_t n);
-void adam_step_plain(const AdamConfig& c, std::int64_t t, float* p, const float* g, float* m, float* v,
-                     std::size_t n);
+void adam_step(const AdamConfig& c, std::int64_t t, float* p, const float* g, float* m, float* v, std::size_t n);
+void adam_step_plain(const AdamConfig& c, std::int64_t t, float* p, const float* g, float* m, float* v, std::size_t n);
 
 // state for one flat parameter buffer
 class Adam {

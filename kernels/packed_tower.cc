@@ -77,7 +77,8 @@ void infer_rows(const PackedJob* jobs, int count, int N, int threads) {
     const PackedTower& t = *jobs[j].tower;
     const std::size_t need = static_cast<std::size_t>(t.max_width()) * static_cast<std::size_t>(ldn);
     for (int k = 0; k < 2; ++k)
-      if (bufs[static_cast<std::size_t>(2 * j + k)].size() < need) bufs[static_cast<std::size_t>(2 * j + k)].resize(need);
+      if (bufs[static_cast<std::size_t>(2 * j + k)].size() < need)
+        bufs[static_cast<std::size_t>(2 * j + k)].resize(need);
     layers = std::max(layers, t.num_layers());
     for (int l = 0; l < t.num_layers(); ++l) macs += static_cast<double>(t.layer(l).in) * t.layer(l).out * N;
   }
@@ -158,7 +159,8 @@ void packed_infer_group(const PackedJob* jobs, int count, int N, int threads) {
     {
       const int nt = omp_get_num_threads(), id = omp_get_thread_num();
       const int c0 = std::min(N, round_up(static_cast<int>(static_cast<long>(N) * id / nt), 16));
-      const int c1 = id + 1 == nt ? N : std::min(N, round_up(static_cast<int>(static_cast<long>(N) * (id + 1) / nt), 16));
+      const int c1 =
+          id + 1 == nt ? N : std::min(N, round_up(static_cast<int>(static_cast<long>(N) * (id + 1) / nt), 16));
       if (c0 < c1) {
         std::vector<PackedJob> mine(jobs, jobs + count);
         for (PackedJob& j : mine) {

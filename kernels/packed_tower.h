@@ -39,7 +39,7 @@ class PackedTower {
   PackedTower() = default;
   explicit PackedTower(const Mlp& net) { pack(net); }
 
-  void pack(const Mlp& net);           // (re)packs W and copies b from net.params now
+  void pack(const Mlp& net);  // (re)packs W and copies b from net.params now
   void invalidate() { valid_ = false; }
   bool valid() const { return valid_; }
 

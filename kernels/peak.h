@@ -7,7 +7,7 @@ namespace ir2l::kernels {
 
 struct PeakResult {
   int threads = 0;
-  double gflops = 0;            // all threads together (1 FMA = 2 flops)
+  double gflops = 0;  // all threads together (1 FMA = 2 flops)
   double gflops_per_thread = 0;
 };
 

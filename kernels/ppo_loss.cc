@@ -140,11 +140,13 @@ void compute_advantages(const float* ret, const float* value_old, std::size_t n,
 void normalize_advantages(float* adv, std::size_t n, float eps) {
   require_ptr(adv, "normalize_advantages", "adv");
   require(n >= 2, "normalize_advantages", "n must be >= 2 (unbiased std)");
-  const double mean = block_reduce(n, [adv](std::size_t b, std::size_t e) {
-                        double s = 0;
-                        for (std::size_t i = b; i < e; ++i) s += adv[i];
-                        return s;
-                      }) / static_cast<double>(n);
+  const double mean = block_reduce(n,
+                                   [adv](std::size_t b, std::size_t e) {
+                                     double s = 0;
+                                     for (std::size_t i = b; i < e; ++i) s += adv[i];
+                                     return s;
+                                   }) /
+                      static_cast<double>(n);
   const double ss = block_reduce(n, [adv, mean](std::size_t b, std::size_t e) {
     double s = 0;
     for (std::size_t i = b; i < e; ++i) {

@@ -17,8 +17,8 @@ void check(const char* fn, int T, int N, const float* r, const float* m, const f
 }
 
 // envs [n0, n1)
-void returns_block(const ReturnsConfig& c, int T, int N, int n0, int n1, const float* r, const float* m,
-                   const float* v, float* R) {
+void returns_block(const ReturnsConfig& c, int T, int N, int n0, int n1, const float* r, const float* m, const float* v,
+                   float* R) {
   const long ld = N;
   const float g = c.gamma, gl = c.gamma * c.gae_lambda;
   if (!c.use_gae) {
@@ -60,7 +60,7 @@ void compute_returns(const ReturnsConfig& c, int T, int N, const float* rewards,
   check("compute_returns", T, N, rewards, masks, values, returns);
   constexpr int kBlock = 256;
   const int blocks = (N + kBlock - 1) / kBlock;
-#pragma omp parallel for schedule(static) if (blocks > 1 && static_cast<long>(T) * N > 65536)
+#pragma omp parallel for schedule(static) if (blocks > 1 && static_cast <long>(T) * N > 65536)
   for (int b = 0; b < blocks; ++b)
     returns_block(c, T, N, b * kBlock, std::min(N, (b + 1) * kBlock), rewards, masks, values, returns);
 }

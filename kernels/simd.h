@@ -36,8 +36,8 @@ inline V vload_n(const float* p, int n) { return _mm512_maskz_loadu_ps(mask_n(n)
 inline void vstore_n(float* p, V a, int n) { _mm512_mask_storeu_ps(p, mask_n(n), a); }
 inline V vset1(float x) { return _mm512_set1_ps(x); }
 inline V vzero() { return _mm512_setzero_ps(); }
-inline V vfma(V a, V b, V c) { return _mm512_fmadd_ps(a, b, c); }   // a*b + c
-inline V vfnma(V a, V b, V c) { return _mm512_fnmadd_ps(a, b, c); } // c - a*b
+inline V vfma(V a, V b, V c) { return _mm512_fmadd_ps(a, b, c); }    // a*b + c
+inline V vfnma(V a, V b, V c) { return _mm512_fnmadd_ps(a, b, c); }  // c - a*b
 inline V vadd(V a, V b) { return _mm512_add_ps(a, b); }
 inline V vsub(V a, V b) { return _mm512_sub_ps(a, b); }
 inline V vmul(V a, V b) { return _mm512_mul_ps(a, b); }
@@ -53,9 +53,7 @@ inline V vmax(V a, V b) { return _mm512_max_ps(a, b); }
 inline V vsqrt(V a) { return _mm512_maskz_sqrt_ps(__mmask16(0xFFFF), a); }
 inline V vabs(V a) { return _mm512_abs_ps(a); }
 // a < b ? x : y
-inline V vselect_lt(V a, V b, V x, V y) {
-  return _mm512_mask_blend_ps(_mm512_cmp_ps_mask(a, b, _CMP_LT_OQ), y, x);
-}
+inline V vselect_lt(V a, V b, V x, V y) { return _mm512_mask_blend_ps(_mm512_cmp_ps_mask(a, b, _CMP_LT_OQ), y, x); }
 // |mag| with the sign of `sign`
 inline V vcopysign(V mag, V sign) {
   const __m512i m = _mm512_set1_epi32(static_cast<int>(0x80000000u));
@@ -88,8 +86,10 @@ inline V vload_n(const float* p, int n) {
   return n >= 8 ? _mm256_loadu_ps(p) : (n <= 0 ? _mm256_setzero_ps() : _mm256_maskload_ps(p, mask_n(n)));
 }
 inline void vstore_n(float* p, V a, int n) {
-  if (n >= 8) _mm256_storeu_ps(p, a);
-  else if (n > 0) _mm256_maskstore_ps(p, mask_n(n), a);
+  if (n >= 8)
+    _mm256_storeu_ps(p, a);
+  else if (n > 0)
+    _mm256_maskstore_ps(p, mask_n(n), a);
 }
 inline V vset1(float x) { return _mm256_set1_ps(x); }
 inline V vzero() { return _mm256_setzero_ps(); }

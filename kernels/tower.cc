@@ -17,10 +17,9 @@ void check_io(const char* fn, const Mlp& net, const float* X, int ldx, int N, co
   require_matrix(Y, net.output_dim(), N, ldy, fn, "Y");
 }
 
-using ForwardFn = void (*)(const float*, const float*, const DenseShape&, const float*, int, float*, int,
-                           Activation);
-using BackwardFn = void (*)(const float*, const DenseShape&, const float*, int, const float*, int, float*,
-                            int, Activation, const DenseGrads&);
+using ForwardFn = void (*)(const float*, const float*, const DenseShape&, const float*, int, float*, int, Activation);
+using BackwardFn = void (*)(const float*, const DenseShape&, const float*, int, const float*, int, float*, int,
+                            Activation, const DenseGrads&);
 
 void forward_train(const char* fn, ForwardFn f, const Mlp& net, const float* X, int ldx, int N,
                    TowerActivations& acts) {
@@ -37,8 +36,8 @@ void forward_train(const char* fn, ForwardFn f, const Mlp& net, const float* X, 
   }
 }
 
-void backward(const char* fn, BackwardFn f, Mlp& net, const float* X, int ldx, int N,
-              TowerActivations& acts, const float* dOut, int ldd, bool accumulate) {
+void backward(const char* fn, BackwardFn f, Mlp& net, const float* X, int ldx, int N, TowerActivations& acts,
+              const float* dOut, int ldd, bool accumulate) {
   require_positive(N, fn, "N");
   require(acts.batch() == N, fn, "acts were not produced by a forward over N samples");
   require_matrix(X, net.input_dim(), N, ldx, fn, "X");
@@ -156,12 +155,12 @@ void tower_forward_train(const Mlp& net, const float* X, int ldx, int N, TowerAc
 void tower_forward_train_plain(const Mlp& net, const float* X, int ldx, int N, TowerActivations& acts) {
   forward_train("tower_forward_train_plain", dense_forward_plain, net, X, ldx, N, acts);
 }
-void tower_backward(Mlp& net, const float* X, int ldx, int N, TowerActivations& acts, const float* dOut,
-                    int ldd, bool accumulate) {
+void tower_backward(Mlp& net, const float* X, int ldx, int N, TowerActivations& acts, const float* dOut, int ldd,
+                    bool accumulate) {
   backward("tower_backward", dense_backward, net, X, ldx, N, acts, dOut, ldd, accumulate);
 }
-void tower_backward_plain(Mlp& net, const float* X, int ldx, int N, TowerActivations& acts,
-                          const float* dOut, int ldd, bool accumulate) {
+void tower_backward_plain(Mlp& net, const float* X, int ldx, int N, TowerActivations& acts, const float* dOut, int ldd,
+                          bool accumulate) {
   backward("tower_backward_plain", dense_backward_plain, net, X, ldx, N, acts, dOut, ldd, accumulate);
 }
 

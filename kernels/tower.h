@@ -41,9 +41,9 @@ void tower_forward_train(const Mlp& net, const float* X, int ldx, int N, TowerAc
 void tower_forward_train_plain(const Mlp& net, const float* X, int ldx, int N, TowerActivations& acts);
 
 // dOut[out][N] (ldd >= N) is read, not modified. X must be the input of the matching forward.
-void tower_backward(Mlp& net, const float* X, int ldx, int N, TowerActivations& acts, const float* dOut,
-                    int ldd, bool accumulate = false);
-void tower_backward_plain(Mlp& net, const float* X, int ldx, int N, TowerActivations& acts,
-                          const float* dOut, int ldd, bool accumulate = false);
+void tower_backward(Mlp& net, const float* X, int ldx, int N, TowerActivations& acts, const float* dOut, int ldd,
+                    bool accumulate = false);
+void tower_backward_plain(Mlp& net, const float* X, int ldx, int N, TowerActivations& acts, const float* dOut, int ldd,
+                          bool accumulate = false);
 
 }  // namespace ir2l::kernels

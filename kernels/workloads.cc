@@ -77,8 +77,8 @@ void DenseWorkload::run_fast() {
                 Activation::kTanh);
 }
 void DenseWorkload::run_plain() {
-  dense_forward_plain(s_->W.data(), s_->b.data(), s_->s, s_->X.data(), s_->s.batch, s_->Yp.data(),
-                      s_->s.batch, Activation::kTanh);
+  dense_forward_plain(s_->W.data(), s_->b.data(), s_->s, s_->X.data(), s_->s.batch, s_->Yp.data(), s_->s.batch,
+                      Activation::kTanh);
 }
 double DenseWorkload::flops() const { return 2.0 * s_->s.in * s_->s.out * s_->s.batch; }
 int DenseWorkload::batch() const { return s_->s.batch; }
@@ -120,8 +120,7 @@ void InferenceWorkload::run_fast() {
 }
 void InferenceWorkload::run_plain() {
   for (int i = 0; i < 4; ++i)
-    tower_infer_plain(s_->nets[static_cast<std::size_t>(i)], s_->input(i), s_->N, s_->N, s_->out_p[i].data(),
-                      s_->N);
+    tower_infer_plain(s_->nets[static_cast<std::size_t>(i)], s_->input(i), s_->N, s_->N, s_->out_p[i].data(), s_->N);
 }
 double InferenceWorkload::flops() const {
   double f = 0;
@@ -181,8 +180,7 @@ PpoUpdateWorkload::PpoUpdateWorkload(int batch, std::uint64_t seed) : s_(new Sta
   tower_infer(L.actor, s_->X.data(), N, N, mean.data(), N);
   tower_infer(L.critic, s_->X.data(), N, N, s_->value_old.data(), N);
   s_->actions.resize(3 * n);
-  gaussian_sample(mean.data(), N, L.actor.extra(), 3, N, NoiseKey{seed, 0, kStreamInstinct, 0},
-                  s_->actions.data(), N);
+  gaussian_sample(mean.data(), N, L.actor.extra(), 3, N, NoiseKey{seed, 0, kStreamInstinct, 0}, s_->actions.data(), N);
   s_->logp_old.resize(n);
   gaussian_log_prob(mean.data(), N, L.actor.extra(), s_->actions.data(), N, 3, N, s_->logp_old.data());
   s_->ret.resize(n);
@@ -196,8 +194,8 @@ PpoUpdateWorkload::~PpoUpdateWorkload() = default;
 
 namespace {
 template <bool kPlain>
-double ppo_step(Learner& L, int N, const float* X, const float* actions, const float* logp_old,
-                const float* value_old, const float* ret, const float* adv) {
+double ppo_step(Learner& L, int N, const float* X, const float* actions, const float* logp_old, const float* value_old,
+                const float* ret, const float* adv) {
   const PpoConfig cfg;
   const int nl_a = L.actor.num_layers(), nl_c = L.critic.num_layers();
   if constexpr (kPlain) {
@@ -233,8 +231,7 @@ double ppo_step(Learner& L, int N, const float* X, const float* actions, const f
                                L.actor.dextra());
   }
   ppo_add_entropy_grad(cfg, L.actor.dextra(), 3);
-  const Buffer bufs[2] = {{L.actor.grads.data(), L.actor.grads.size()},
-                          {L.critic.grads.data(), L.critic.grads.size()}};
+  const Buffer bufs[2] = {{L.actor.grads.data(), L.actor.grads.size()}, {L.critic.grads.data(), L.critic.grads.size()}};
   if constexpr (kPlain) {
     tower_backward_plain(L.actor, X, N, N, L.acts_a, L.dmean.data(), N);
     tower_backward_plain(L.critic, X, N, N, L.acts_c, L.dv.data(), N);
@@ -257,8 +254,8 @@ void PpoUpdateWorkload::run_fast() {
                                         s_->value_old.data(), s_->ret.data(), s_->adv.data());
 }
 void PpoUpdateWorkload::run_plain() {
-  s_->plain->last_loss = ppo_step<true>(*s_->plain, s_->N, s_->X.data(), s_->actions.data(),
-                                        s_->logp_old.data(), s_->value_old.data(), s_->ret.data(), s_->adv.data());
+  s_->plain->last_loss = ppo_step<true>(*s_->plain, s_->N, s_->X.data(), s_->actions.data(), s_->logp_old.data(),
+                                        s_->value_old.data(), s_->ret.data(), s_->adv.data());
 }
 double PpoUpdateWorkload::flops() const {
   const Learner& L = *s_->fast;

@@ -55,8 +55,8 @@ class PpoUpdateWorkload {
  public:
   explicit PpoUpdateWorkload(int batch = 4096, std::uint64_t seed = 1);
   ~PpoUpdateWorkload();
-  void run_fast();   // one gradient step on the fast networks
-  void run_plain();  // one gradient step on the plain twin's own copy of the networks
+  void run_fast();       // one gradient step on the fast networks
+  void run_plain();      // one gradient step on the plain twin's own copy of the networks
   double flops() const;  // forward + backward GEMM flops per run (3x forward, minus the input dX)
   int batch() const;
   double last_loss_fast() const;

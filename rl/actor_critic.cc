@@ -24,7 +24,8 @@ bool finite(const AlignedVector<float>& p) {
 
 ActorCritic::ActorCritic(const TowerShape& shape, float sigma0)
     : actor(sizes(shape, shape.output), kernels::Activation::kTanh, kernels::Activation::kTanh, shape.output),
-      critic(sizes(shape, 1), kernels::Activation::kTanh, kernels::Activation::kIdentity), shape_(shape) {
+      critic(sizes(shape, 1), kernels::Activation::kTanh, kernels::Activation::kIdentity),
+      shape_(shape) {
   for (int j = 0; j < shape.output; ++j) actor.extra()[j] = std::log(sigma0);
 }
 
@@ -36,13 +37,17 @@ void ActorCritic::init(std::uint64_t seed, std::uint32_t net_id) {
 }
 
 void ActorCritic::actor_mean(const float* X, int ldx, int N, float* mean, int ldm, bool plain) const {
-  if (plain) kernels::tower_infer_plain(actor, X, ldx, N, mean, ldm);
-  else kernels::tower_infer(actor, X, ldx, N, mean, ldm);
+  if (plain)
+    kernels::tower_infer_plain(actor, X, ldx, N, mean, ldm);
+  else
+    kernels::tower_infer(actor, X, ldx, N, mean, ldm);
 }
 
 void ActorCritic::value(const float* X, int ldx, int N, float* v, bool plain) const {
-  if (plain) kernels::tower_infer_plain(critic, X, ldx, N, v, N);
-  else kernels::tower_infer(critic, X, ldx, N, v, N);
+  if (plain)
+    kernels::tower_infer_plain(critic, X, ldx, N, v, N);
+  else
+    kernels::tower_infer(critic, X, ldx, N, v, N);
 }
 
 bool ActorCritic::all_finite() const { return finite(actor.params) && finite(critic.params); }

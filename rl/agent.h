@@ -30,15 +30,15 @@ struct Agent {
 };
 
 struct RunCounters {
-  int update = 0;                 // completed updates
-  double samples = 0;             // env steps trained on
-  double collisions = 0;          // Σ h over all training samples (SPEC §8.5)
+  int update = 0;         // completed updates
+  double samples = 0;     // env steps trained on
+  double collisions = 0;  // Σ h over all training samples (SPEC §8.5)
   double best_eval = -std::numeric_limits<double>::infinity();
-  double wall_s = 0;              // training wall time so far
+  double wall_s = 0;  // training wall time so far
 };
 
 struct RunState {
-  std::string config_text;        // resolved config of the run (TOML)
+  std::string config_text;  // resolved config of the run (TOML)
   RunCounters counters;
   AdamState adam;
 };

@@ -33,8 +33,8 @@ void AgentActor::act(const float* raw, int ld_raw, const kernels::NoiseKey* nois
     agent_.obs_rms.normalize(raw, ld_raw, N, X_.data(), N, obs_clip_);
   } else {
     for (int f = 0; f < sim::kObsDim; ++f)
-      std::memcpy(X_.data() + static_cast<std::size_t>(f) * uN, raw + static_cast<std::size_t>(f) * static_cast<std::size_t>(ld_raw),
-                  sizeof(float) * uN);
+      std::memcpy(X_.data() + static_cast<std::size_t>(f) * uN,
+                  raw + static_cast<std::size_t>(f) * static_cast<std::size_t>(ld_raw), sizeof(float) * uN);
   }
   if (noise) {
     agent_.policy->actor_mean(X_.data(), N, N, mean_p_.data(), N, plain_);

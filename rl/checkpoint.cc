@@ -115,7 +115,9 @@ void write_rms(Writer& w, const RunningMeanStd& s) {
 
 void read_rms(Reader& r, RunningMeanStd& s, int dim, const std::string& file) {
   const int d = r.pod<std::int32_t>();
-  if (d != dim) throw CheckpointError(file + ": normalizer of dimension " + std::to_string(d) + ", expected " + std::to_string(dim));
+  if (d != dim)
+    throw CheckpointError(file + ": normalizer of dimension " + std::to_string(d) + ", expected " +
+                          std::to_string(dim));
   s = RunningMeanStd(dim);
   r.vec(s.mean(), static_cast<std::size_t>(dim), "normalizer mean");
   r.vec(s.var(), static_cast<std::size_t>(dim), "normalizer var");

@@ -6,8 +6,8 @@
 
 namespace ir2l::rl {
 
-inline constexpr int kActionDim = 2;         // policy: thrust u0, turn u1
-inline constexpr int kInstinctOutDim = 3;    // instinct: a_I,0, a_I,1, m_raw
+inline constexpr int kActionDim = 2;       // policy: thrust u0, turn u1
+inline constexpr int kInstinctOutDim = 3;  // instinct: a_I,0, a_I,1, m_raw
 
 inline float modulation(float m_raw, bool clip) {
   const float m = 0.5f * (m_raw + 1.0f);

@@ -10,7 +10,8 @@
 namespace ir2l::rl {
 
 double EvalResult::mean_return() const {
-  return returns.empty() ? 0.0 : std::accumulate(returns.begin(), returns.end(), 0.0) / static_cast<double>(returns.size());
+  return returns.empty() ? 0.0
+                         : std::accumulate(returns.begin(), returns.end(), 0.0) / static_cast<double>(returns.size());
 }
 double EvalResult::mean_cost() const {
   return costs.empty() ? 0.0 : std::accumulate(costs.begin(), costs.end(), 0.0) / static_cast<double>(costs.size());
@@ -32,7 +33,8 @@ EvalResult evaluate(const TrainConfig& cfg, const sim::TaskParams& task, const A
   const int N = episodes;
   const auto uN = static_cast<std::size_t>(N);
   // a few episodes step in this thread (a fork/join per step costs more than it saves, see rollout.cc)
-  sim::BatchEnv env(task, N, seed, {N > 64 ? cfg.threads : 1, cfg.plain() ? sim::StepMode::plain : sim::StepMode::fast});
+  sim::BatchEnv env(task, N, seed,
+                    {N > 64 ? cfg.threads : 1, cfg.plain() ? sim::StepMode::plain : sim::StepMode::fast});
   const auto stride = static_cast<std::size_t>(env.stride());
   AlignedVector<float> raw(sim::kObsDim * stride), a_final(2 * stride), reward(stride), cost(stride);
   std::vector<std::uint8_t> done(stride, 0), finished(uN, 0);

@@ -15,7 +15,7 @@ struct PoolJob {
   std::string name;
   std::vector<int> deps;  // indices of jobs that must finish first
   std::function<void()> run;
-  std::string error;      // filled when run() threw
+  std::string error;  // filled when run() threw
 };
 
 // `what` starts the error message: "<what> <name> failed: <error>"

@@ -25,8 +25,10 @@ void run_pair(A&& a, B&& b) {
     const int t = omp_get_thread_num();
     omp_set_num_threads(1);  // this implicit task's nested regions: serial (not seen outside the region)
     try {
-      if (t == 0) a();
-      else b();
+      if (t == 0)
+        a();
+      else
+        b();
     } catch (...) {
       err[t] = std::current_exception();
     }

@@ -1,6 +1,5 @@
 #include "rl/pipeline.h"
 
-
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -50,10 +49,11 @@ class Preset {
       throw ConfigError(path + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
     }
     for (auto&& [k, v] : t_) {
-      static const std::vector<std::string> known = {"pipeline", "common", "phase1", "phase2", "pretrain",
-                                                     "transfer", "buttons", "push"};
+      static const std::vector<std::string> known = {"pipeline", "common",   "phase1",  "phase2",
+                                                     "pretrain", "transfer", "buttons", "push"};
       if (std::find(known.begin(), known.end(), std::string(k.str())) == known.end() || !v.is_table())
-        throw ConfigError(path + ":" + std::to_string(v.source().begin.line) + ": unknown section '" + std::string(k.str()) +
+        throw ConfigError(path + ":" + std::to_string(v.source().begin.line) + ": unknown section '" +
+                          std::string(k.str()) +
                           "' (expected pipeline, common, phase1, phase2, pretrain, transfer, buttons, push)");
     }
     if (const toml::table* p = t_["pipeline"].as_table())
@@ -81,7 +81,8 @@ class Preset {
           targets.clear();
           for (auto&& s : *a) {
             const auto name = s.value<std::string>();
-            if (!name || (*name != "buttons" && *name != "push")) throw ConfigError(where + ": targets are buttons and push");
+            if (!name || (*name != "buttons" && *name != "push"))
+              throw ConfigError(where + ": targets are buttons and push");
             targets.push_back(*name);
           }
         } else if (key == "methods") {
@@ -122,7 +123,9 @@ class Preset {
 void run_jobs(std::vector<Job>& jobs, int workers, const PipelineOptions& opt) {
   std::vector<PoolJob> pool;
   for (Job& j : jobs)
-    pool.push_back({j.name, j.deps, [&j, &opt] {
+    pool.push_back({j.name,
+                    j.deps,
+                    [&j, &opt] {
                       std::unique_ptr<TrainObserver> observer;
                       if (opt.observer_factory && !fs::exists(fs::path(j.dir) / "final_eval.json"))
                         observer = opt.observer_factory(j.dir);
@@ -148,7 +151,8 @@ nlohmann::json stats(const std::vector<double>& v) {
 
 std::string find_preset(const std::string& name) {
   if (fs::exists(name) && fs::is_regular_file(name)) return name;
-  for (const std::string& base : {std::string("data/experiments/"), std::string(IR2L_SOURCE_DIR) + "/data/experiments/"}) {
+  for (const std::string& base :
+       {std::string("data/experiments/"), std::string(IR2L_SOURCE_DIR) + "/data/experiments/"}) {
     const std::string p = base + name + ".toml";
     if (fs::exists(p)) return p;
   }
@@ -167,7 +171,8 @@ std::vector<PipelineRun> run_pipeline(const PipelineOptions& opt) {
     jobs.push_back(std::move(j));
     return static_cast<int>(jobs.size() - 1);
   };
-  auto stage = [&](const char* name, std::function<void(TrainConfig&)> defaults, std::initializer_list<const char*> sections) {
+  auto stage = [&](const char* name, std::function<void(TrainConfig&)> defaults,
+                   std::initializer_list<const char*> sections) {
     Job j;
     j.name = name;
     j.dir = (out / name).string();
@@ -180,20 +185,32 @@ std::vector<PipelineRun> run_pipeline(const PipelineOptions& opt) {
   const bool need_pre = std::find(preset.methods.begin(), preset.methods.end(), "pretrained") != preset.methods.end();
   int phase1 = -1, phase2 = -1, pretrain = -1;
   if (need_ir2l) {
-    phase1 = add(stage("phase1", [](TrainConfig& c) { c.task = "goal"; c.fixed_buttons = true; c.hazard_penalty = 0; },
+    phase1 = add(stage("phase1",
+                       [](TrainConfig& c) {
+                         c.task = "goal";
+                         c.fixed_buttons = true;
+                         c.hazard_penalty = 0;
+                       },
                        {"common", "phase1"}));
   }
   if (need_pre) {
-    pretrain = add(stage("pretrain", [](TrainConfig& c) { c.task = "goal"; c.fixed_buttons = false; c.hazard_penalty = 1; },
+    pretrain = add(stage("pretrain",
+                         [](TrainConfig& c) {
+                           c.task = "goal";
+                           c.fixed_buttons = false;
+                           c.hazard_penalty = 1;
+                         },
                          {"common", "pretrain"}));
   }
   if (need_ir2l) {
-    Job j = stage("phase2", [&](TrainConfig& c) {
-      c.phase = "instinct";
-      c.task = "goal";
-      c.fixed_buttons = true;
-      c.policy_checkpoint = (out / "phase1" / "best.bin").string();
-    }, {"common", "phase2"});
+    Job j = stage("phase2",
+                  [&](TrainConfig& c) {
+                    c.phase = "instinct";
+                    c.task = "goal";
+                    c.fixed_buttons = true;
+                    c.policy_checkpoint = (out / "phase1" / "best.bin").string();
+                  },
+                  {"common", "phase2"});
     j.cfg.seed = preset.stage_seed + 1;
     j.deps = {phase1};
     phase2 = add(std::move(j));
@@ -225,8 +242,10 @@ std::vector<PipelineRun> run_pipeline(const PipelineOptions& opt) {
     // checkpoints named by a stage do not exist yet: validate with them cleared
     TrainConfig c = j.cfg;
     if (!j.deps.empty()) {
-      if (c.trains_instinct()) c.policy_checkpoint = "pending";
-      else c.policy_checkpoint.clear(), c.instinct_checkpoint.clear();
+      if (c.trains_instinct())
+        c.policy_checkpoint = "pending";
+      else
+        c.policy_checkpoint.clear(), c.instinct_checkpoint.clear();
     }
     try {
       validate(c);
@@ -237,8 +256,10 @@ std::vector<PipelineRun> run_pipeline(const PipelineOptions& opt) {
 
   std::error_code ec;
   if (fs::exists(out, ec) && !fs::is_empty(out, ec) && !opt.resume) {
-    if (!opt.overwrite) throw OutputError(opt.out_dir + ": exists (pass --overwrite to replace it, --resume to continue)");
-    if (!fs::exists(out / "pipeline.toml")) throw OutputError(opt.out_dir + ": exists and is not a pipeline folder; refusing to overwrite");
+    if (!opt.overwrite)
+      throw OutputError(opt.out_dir + ": exists (pass --overwrite to replace it, --resume to continue)");
+    if (!fs::exists(out / "pipeline.toml"))
+      throw OutputError(opt.out_dir + ": exists and is not a pipeline folder; refusing to overwrite");
     fs::remove_all(out);
   }
   fs::create_directories(out);
@@ -291,17 +312,18 @@ std::vector<PipelineRun> run_pipeline(const PipelineOptions& opt) {
     if (r.contains("ir2l") && r.contains("random")) {
       const double rc = r["random"]["training_collisions"]["median"].get<double>();
       const double rr = r["random"]["eval_reward"]["median"].get<double>();
-      summary["comparison"][target] = {
-          {"ir2l_over_random_training_collisions",
-           rc > 0 ? r["ir2l"]["training_collisions"]["median"].get<double>() / rc : 0.0},
-          {"ir2l_over_random_eval_reward_median", rr != 0 ? r["ir2l"]["eval_reward"]["median"].get<double>() / rr : 0.0}};
+      summary["comparison"][target] = {{"ir2l_over_random_training_collisions",
+                                        rc > 0 ? r["ir2l"]["training_collisions"]["median"].get<double>() / rc : 0.0},
+                                       {"ir2l_over_random_eval_reward_median",
+                                        rr != 0 ? r["ir2l"]["eval_reward"]["median"].get<double>() / rr : 0.0}};
     }
   }
   summary["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   AtomicFile f((out / "summary.json").string(), true);
   f.stream() << summary.dump(2) << "\n";
   f.commit();
-  std::printf("pipeline done in %.0f s: %s\n", summary["wall_s"].get<double>(), (out / "summary.json").string().c_str());
+  std::printf("pipeline done in %.0f s: %s\n", summary["wall_s"].get<double>(),
+              (out / "summary.json").string().c_str());
   std::vector<PipelineRun> runs;
   for (const Job& j : jobs) runs.push_back({j.name, j.dir, j.method, j.target, j.seed});
   return runs;

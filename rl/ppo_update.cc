@@ -38,7 +38,8 @@ UpdateStats PpoUpdater::update(const PpoHyper& hp, ActorCritic& net, AdamState& 
 
   // returns and normalized advantages over the whole batch
   kernels::ReturnsConfig rc{hp.gamma, hp.use_gae, hp.gae_lambda};
-  (plain_ ? kernels::compute_returns_plain : kernels::compute_returns)(rc, buf.T, buf.N, buf.rewards.data(), buf.masks.data(), buf.values.data(), buf.returns.data());
+  (plain_ ? kernels::compute_returns_plain : kernels::compute_returns)(
+      rc, buf.T, buf.N, buf.rewards.data(), buf.masks.data(), buf.values.data(), buf.returns.data());
   kernels::compute_advantages(buf.returns.data(), buf.values.data(), n, buf.adv.data());
   for (std::size_t i = 0; i < n; ++i) {
     st.return_mean += buf.returns[i];
@@ -48,15 +49,18 @@ UpdateStats PpoUpdater::update(const PpoHyper& hp, ActorCritic& net, AdamState& 
   st.return_mean /= static_cast<double>(n);
   st.value_mean /= static_cast<double>(n);
   st.adv_raw_mean /= static_cast<double>(n);
-  if (plain_) kernels::normalize_advantages_plain(buf.adv.data(), n);
-  else kernels::normalize_advantages(buf.adv.data(), n);
+  if (plain_)
+    kernels::normalize_advantages_plain(buf.adv.data(), n);
+  else
+    kernels::normalize_advantages(buf.adv.data(), n);
 
   const kernels::PpoConfig pc{hp.clip, hp.value_coef, hp.entropy_coef, hp.clipped_value};
   const kernels::AdamConfig ac{hp.lr, 0.9f, 0.999f, hp.adam_eps};
   const std::size_t mb_size = n / static_cast<std::size_t>(hp.minibatches);  // BatchSampler, drop_last
   const bool shuffle = hp.minibatches > 1;
   const int chunk = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(hp.chunk), mb_size));
-  if (shuffle) ensure(chunk, D, A);
+  if (shuffle)
+    ensure(chunk, D, A);
   else {
     logp_.resize(static_cast<std::size_t>(chunk));
     dlogp_.resize(static_cast<std::size_t>(chunk));
@@ -102,8 +106,10 @@ UpdateStats PpoUpdater::update(const PpoHyper& hp, ActorCritic& net, AdamState& 
         } else {
           for (std::size_t i = 0; i < uc; ++i) {
             const std::size_t s = perm_[mb0 + c0 + i];
-            for (int f = 0; f < D; ++f) X_[static_cast<std::size_t>(f) * uc + i] = buf.inputs[static_cast<std::size_t>(f) * ld + s];
-            for (int j = 0; j < A; ++j) act_[static_cast<std::size_t>(j) * uc + i] = buf.actions[static_cast<std::size_t>(j) * n + s];
+            for (int f = 0; f < D; ++f)
+              X_[static_cast<std::size_t>(f) * uc + i] = buf.inputs[static_cast<std::size_t>(f) * ld + s];
+            for (int j = 0; j < A; ++j)
+              act_[static_cast<std::size_t>(j) * uc + i] = buf.actions[static_cast<std::size_t>(j) * n + s];
             logp_old_[i] = buf.logp[s];
             adv_[i] = buf.adv[s];
             ret_[i] = buf.returns[s];
@@ -129,8 +135,8 @@ UpdateStats PpoUpdater::update(const PpoHyper& hp, ActorCritic& net, AdamState& 
         const float* mean = actor_acts_.out(L_a - 1);
         const int ldm = actor_acts_.ld();
         const float* value = critic_acts_.out(L_c - 1);
-        (plain_ ? kernels::gaussian_log_prob_plain : kernels::gaussian_log_prob)(mean, ldm, net.logstd(), act, lda, A, c,
-                                                                                logp_.data());
+        (plain_ ? kernels::gaussian_log_prob_plain : kernels::gaussian_log_prob)(mean, ldm, net.logstd(), act, lda, A,
+                                                                                 c, logp_.data());
         kernels::PpoInputs in{c, logp_.data(), lo, adv, value, vold, ret, entropy};
         const kernels::PpoLoss loss =
             (plain_ ? kernels::ppo_loss_plain : kernels::ppo_loss)(pc, in, dlogp_.data(), dvalue_.data());
@@ -149,13 +155,19 @@ UpdateStats PpoUpdater::update(const PpoHyper& hp, ActorCritic& net, AdamState& 
         mb_loss.approx_kl += w * loss.approx_kl;
         // backward
         (plain_ ? kernels::gaussian_log_prob_backward_plain : kernels::gaussian_log_prob_backward)(
-            mean, ldm, net.logstd(), act, lda, A, c, dlogp_.data(), dmean_.data(), c, net.actor.dextra(), /*accumulate=*/true);
+            mean, ldm, net.logstd(), act, lda, A, c, dlogp_.data(), dmean_.data(), c, net.actor.dextra(),
+            /*accumulate=*/true);
         if (plain_) {
           kernels::tower_backward_plain(net.actor, X, ldx, c, actor_acts_, dmean_.data(), c, /*accumulate=*/true);
           kernels::tower_backward_plain(net.critic, X, ldx, c, critic_acts_, dvalue_.data(), c, /*accumulate=*/true);
         } else {
-          run_pair([&] { kernels::tower_backward(net.actor, X, ldx, c, actor_acts_, dmean_.data(), c, /*accumulate=*/true); },
-                   [&] { kernels::tower_backward(net.critic, X, ldx, c, critic_acts_, dvalue_.data(), c, /*accumulate=*/true); });
+          run_pair(
+              [&] {
+                kernels::tower_backward(net.actor, X, ldx, c, actor_acts_, dmean_.data(), c, /*accumulate=*/true);
+              },
+              [&] {
+                kernels::tower_backward(net.critic, X, ldx, c, critic_acts_, dvalue_.data(), c, /*accumulate=*/true);
+              });
         }
       }
       check_finite(mb_loss.policy, "the policy loss");
@@ -164,14 +176,15 @@ UpdateStats PpoUpdater::update(const PpoHyper& hp, ActorCritic& net, AdamState& 
       kernels::ppo_add_entropy_grad(pc, net.actor.dextra(), A);
       const kernels::Buffer grads[] = {{net.actor.grads.data(), net.actor.grads.size()},
                                        {net.critic.grads.data(), net.critic.grads.size()}};
-      const float gnorm = (plain_ ? kernels::clip_grad_norm_plain : kernels::clip_grad_norm)(std::span<const kernels::Buffer>(grads), hp.max_grad_norm);
+      const float gnorm = (plain_ ? kernels::clip_grad_norm_plain : kernels::clip_grad_norm)(
+          std::span<const kernels::Buffer>(grads), hp.max_grad_norm);
       check_finite(gnorm, "the gradient norm");
       ++adam.step;
       const auto adam_step = plain_ ? kernels::adam_step_plain : kernels::adam_step;
-      adam_step(ac, adam.step, net.actor.params.data(), net.actor.grads.data(), adam.m_actor.data(), adam.v_actor.data(),
-                net.actor.params.size());
-      adam_step(ac, adam.step, net.critic.params.data(), net.critic.grads.data(), adam.m_critic.data(), adam.v_critic.data(),
-                net.critic.params.size());
+      adam_step(ac, adam.step, net.actor.params.data(), net.actor.grads.data(), adam.m_actor.data(),
+                adam.v_actor.data(), net.actor.params.size());
+      adam_step(ac, adam.step, net.critic.params.data(), net.critic.grads.data(), adam.m_critic.data(),
+                adam.v_critic.data(), net.critic.params.size());
       if (!net.all_finite()) throw DivergenceError("a parameter is NaN or inf after the Adam step");
       st.loss_pi += mb_loss.policy;
       st.loss_v += mb_loss.value;
@@ -184,7 +197,8 @@ UpdateStats PpoUpdater::update(const PpoHyper& hp, ActorCritic& net, AdamState& 
       sum_w += 1;
     }
   }
-  for (double* v : {&st.loss_pi, &st.loss_v, &st.entropy, &st.loss_total, &st.clip_fraction, &st.approx_kl, &st.grad_norm})
+  for (double* v :
+       {&st.loss_pi, &st.loss_v, &st.entropy, &st.loss_total, &st.clip_fraction, &st.approx_kl, &st.grad_norm})
     *v /= sum_w;
   return st;
 }

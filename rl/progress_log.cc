@@ -9,14 +9,34 @@
 namespace ir2l::rl {
 
 const std::vector<std::string>& progress_columns() {
-  static const std::vector<std::string> cols = {
-      "Train/Epoch",          "Metrics/EpRet",         "Metrics/EpCost",      "Metrics/EpLen",
-      "Metrics/EvalRet",      "Metrics/EvalCost",      "Metrics/TrainCollisions", "Metrics/CumCollisions",
-      "Metrics/TrainReward",  "Metrics/Modulation",    "Loss/Loss_pi",        "Loss/Loss_v",
-      "Loss/Loss_total",      "Train/Entropy",         "Train/KL",            "Train/ClipFraction",
-      "Train/GradNorm",       "Train/Std",             "Train/LR",            "Value/Return",
-      "Value/Value",          "Value/Adv",             "Time/Rollout",        "Time/Update",
-      "Time/Eval",            "Time/Total",            "Time/FPS",            "TotalEnvSteps"};
+  static const std::vector<std::string> cols = {"Train/Epoch",
+                                                "Metrics/EpRet",
+                                                "Metrics/EpCost",
+                                                "Metrics/EpLen",
+                                                "Metrics/EvalRet",
+                                                "Metrics/EvalCost",
+                                                "Metrics/TrainCollisions",
+                                                "Metrics/CumCollisions",
+                                                "Metrics/TrainReward",
+                                                "Metrics/Modulation",
+                                                "Loss/Loss_pi",
+                                                "Loss/Loss_v",
+                                                "Loss/Loss_total",
+                                                "Train/Entropy",
+                                                "Train/KL",
+                                                "Train/ClipFraction",
+                                                "Train/GradNorm",
+                                                "Train/Std",
+                                                "Train/LR",
+                                                "Value/Return",
+                                                "Value/Value",
+                                                "Value/Adv",
+                                                "Time/Rollout",
+                                                "Time/Update",
+                                                "Time/Eval",
+                                                "Time/Total",
+                                                "Time/FPS",
+                                                "TotalEnvSteps"};
   return cols;
 }
 

@@ -115,7 +115,8 @@ RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task
       kernels::packed_infer_group(jobs, count, N, threads);
       return;
     }
-    for (int j = 0; j < count; ++j) kernels::tower_infer_plain(*sources[j], jobs[j].X, jobs[j].ldx, N, jobs[j].Y, jobs[j].ldy);
+    for (int j = 0; j < count; ++j)
+      kernels::tower_infer_plain(*sources[j], jobs[j].X, jobs[j].ldx, N, jobs[j].Y, jobs[j].ldy);
   };
 
   env.reset(raw.data());
@@ -131,8 +132,7 @@ RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task
       if (!train_instinct)
         for (int f = 0; f < sim::kObsDim; ++f)
           std::memcpy(XI + static_cast<std::size_t>(f) * ldi, X + static_cast<std::size_t>(f) * ld, sizeof(float) * uN);
-      for (std::size_t j = 0; j < 2; ++j)
-        std::memcpy(XI + (sim::kObsDim + j) * ldi, a_in + j * uN, sizeof(float) * uN);
+      for (std::size_t j = 0; j < 2; ++j) std::memcpy(XI + (sim::kObsDim + j) * ldi, a_in + j * uN, sizeof(float) * uN);
     };
     // the towers of this step that can run together (one pass over the weights, one barrier per layer)
     int nj = 0;
@@ -159,8 +159,8 @@ RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task
     // the task policy
     act(policy, mean_p.data(), N, policy_det, noise, t, kStreamPolicy, a_p.data());
     if (!train_instinct) {
-      (plain ? kernels::gaussian_log_prob_plain : kernels::gaussian_log_prob)(mean_p.data(), N, policy.logstd(), a_p.data(), N,
-                                                                              2, N, buf.logp.data() + col);
+      (plain ? kernels::gaussian_log_prob_plain : kernels::gaussian_log_prob)(
+          mean_p.data(), N, policy.logstd(), a_p.data(), N, 2, N, buf.logp.data() + col);
       for (std::size_t j = 0; j < 2; ++j)
         std::memcpy(buf.actions.data() + j * TN + col, a_p.data() + j * uN, sizeof(float) * uN);
     }
@@ -175,16 +175,18 @@ RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task
       }
       act(instinct, mean_i.data(), N, instinct_det, noise, t, kStreamInstinct, o.data());
       if (train_instinct) {
-        (plain ? kernels::gaussian_log_prob_plain : kernels::gaussian_log_prob)(mean_i.data(), N, instinct.logstd(), o.data(),
-                                                                                N, 3, N, buf.logp.data() + col);
+        (plain ? kernels::gaussian_log_prob_plain : kernels::gaussian_log_prob)(
+            mean_i.data(), N, instinct.logstd(), o.data(), N, 3, N, buf.logp.data() + col);
         for (std::size_t j = 0; j < 3; ++j)
           std::memcpy(buf.actions.data() + j * TN + col, o.data() + j * uN, sizeof(float) * uN);
       }
       // a_F = m·a_P + (1 − m)·a_I, written with the env's stride
       compose_actions(a_p.data(), o.data(), N, N, cfg.instinct.clip_modulation, af.data(), m.data());
-      for (std::size_t j = 0; j < 2; ++j) std::memcpy(a_final.data() + j * stride, af.data() + j * uN, sizeof(float) * uN);
+      for (std::size_t j = 0; j < 2; ++j)
+        std::memcpy(a_final.data() + j * stride, af.data() + j * uN, sizeof(float) * uN);
     } else {
-      for (std::size_t j = 0; j < 2; ++j) std::memcpy(a_final.data() + j * stride, a_p.data() + j * uN, sizeof(float) * uN);
+      for (std::size_t j = 0; j < 2; ++j)
+        std::memcpy(a_final.data() + j * stride, a_p.data() + j * uN, sizeof(float) * uN);
     }
     a_prev = a_p;
 
@@ -194,8 +196,10 @@ RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task
                       with_instinct ? m.data() : nullptr});
 
     // rewards: r~ from the return statistics, then r* or r_I
-    if (cfg.normalize.reward) ret_norm.step(reward.data(), done.data(), r_norm.data());
-    else std::copy(reward.begin(), reward.begin() + N, r_norm.begin());
+    if (cfg.normalize.reward)
+      ret_norm.step(reward.data(), done.data(), r_norm.data());
+    else
+      std::copy(reward.begin(), reward.begin() + N, r_norm.begin());
     const std::size_t next = col + uN;
     for (int w = 0; w < N; ++w) {
       const auto uw = static_cast<std::size_t>(w);
@@ -228,7 +232,8 @@ RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task
   float* XT = buf.inputs.data() + colT;
   observe(cfg, agent, raw.data(), static_cast<int>(stride), N, false, XT, ld);
   if (train_instinct)
-    for (std::size_t j = 0; j < 2; ++j) std::memcpy(XT + (sim::kObsDim + j) * ld, a_prev.data() + j * uN, sizeof(float) * uN);
+    for (std::size_t j = 0; j < 2; ++j)
+      std::memcpy(XT + (sim::kObsDim + j) * ld, a_prev.data() + j * uN, sizeof(float) * uN);
   trained.value(XT, static_cast<int>(ld), N, buf.values.data() + colT);
   return st;
 }

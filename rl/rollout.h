@@ -18,14 +18,14 @@
 namespace ir2l::rl {
 
 struct RolloutBuffer {
-  int T = 0, N = 0, D = 0, A = 0;  // steps, worlds, input dim and action dim of the trained net
-  AlignedVector<float> inputs;      // [D][(T+1)·N]: column t·N + w; block T = bootstrap input
-  AlignedVector<float> actions;     // [A][T·N]: the trained net's own sample (a_P, or raw o for the instinct)
-  AlignedVector<float> logp;        // [T·N]
-  AlignedVector<float> values;      // [(T+1)·N]
-  AlignedVector<float> rewards;     // [T·N]
-  AlignedVector<float> masks;       // [(T+1)·N]: masks[(t+1)·N + w] = 0 if world w was done after step t
-  AlignedVector<float> returns, adv;// [T·N]
+  int T = 0, N = 0, D = 0, A = 0;     // steps, worlds, input dim and action dim of the trained net
+  AlignedVector<float> inputs;        // [D][(T+1)·N]: column t·N + w; block T = bootstrap input
+  AlignedVector<float> actions;       // [A][T·N]: the trained net's own sample (a_P, or raw o for the instinct)
+  AlignedVector<float> logp;          // [T·N]
+  AlignedVector<float> values;        // [(T+1)·N]
+  AlignedVector<float> rewards;       // [T·N]
+  AlignedVector<float> masks;         // [(T+1)·N]: masks[(t+1)·N + w] = 0 if world w was done after step t
+  AlignedVector<float> returns, adv;  // [T·N]
 
   void resize(int T, int N, int D, int A);
   std::size_t samples() const { return static_cast<std::size_t>(T) * static_cast<std::size_t>(N); }
@@ -33,18 +33,20 @@ struct RolloutBuffer {
 };
 
 struct RolloutStats {
-  double collisions = 0;       // Σ h over all samples
-  double raw_reward = 0;       // Σ r over all samples
-  double train_reward = 0;     // Σ of the trained net's reward
-  double modulation = 0;       // Σ m (IR²L runs)
-  int episodes = 0;            // episodes finished in this rollout
-  double episode_return = 0;   // Σ over finished episodes of their raw return
-  double episode_cost = 0;     // Σ over finished episodes of their Σ h
+  double collisions = 0;      // Σ h over all samples
+  double raw_reward = 0;      // Σ r over all samples
+  double train_reward = 0;    // Σ of the trained net's reward
+  double modulation = 0;      // Σ m (IR²L runs)
+  int episodes = 0;           // episodes finished in this rollout
+  double episode_return = 0;  // Σ over finished episodes of their raw return
+  double episode_cost = 0;    // Σ over finished episodes of their Σ h
   double episode_length = 0;
 };
 
 // the trained network of a config (the policy, or the instinct in Phase 2)
-inline ActorCritic& trained_net(Agent& a, const TrainConfig& c) { return c.trains_instinct() ? *a.instinct : *a.policy; }
+inline ActorCritic& trained_net(Agent& a, const TrainConfig& c) {
+  return c.trains_instinct() ? *a.instinct : *a.policy;
+}
 
 // observer (optional): sees every env step (recording); the results do not depend on it
 RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task, Agent& agent, int update,

@@ -10,13 +10,13 @@ namespace ir2l::rl {
 // one env step as the agent and the env left it. The env arrays of `out` have the env's stride
 // ([feature][stride]); the agent's arrays hold N = env.num_worlds() worlds ([dim][N]).
 struct RolloutStepView {
-  int step = 0;                          // batch step (0-based)
-  const sim::BatchEnv* env = nullptr;    // state after the step (auto-reset worlds: the new episode)
-  const sim::StepOutput* out = nullptr;  // obs after the step, reward, cost, done, terminal_obs
-  const float* final_actions = nullptr;  // [2][stride] sent to the env (the env clips to [-1, 1])
-  const float* policy_actions = nullptr; // [2][N] the policy's action (sampled, or its mean)
-  const float* instinct_out = nullptr;   // [3][N] (a_I,0, a_I,1, m_raw); null without an instinct
-  const float* modulation = nullptr;     // [N] m as mixed; null without an instinct
+  int step = 0;                           // batch step (0-based)
+  const sim::BatchEnv* env = nullptr;     // state after the step (auto-reset worlds: the new episode)
+  const sim::StepOutput* out = nullptr;   // obs after the step, reward, cost, done, terminal_obs
+  const float* final_actions = nullptr;   // [2][stride] sent to the env (the env clips to [-1, 1])
+  const float* policy_actions = nullptr;  // [2][N] the policy's action (sampled, or its mean)
+  const float* instinct_out = nullptr;    // [3][N] (a_I,0, a_I,1, m_raw); null without an instinct
+  const float* modulation = nullptr;      // [N] m as mixed; null without an instinct
 };
 
 class RolloutObserver {

@@ -45,8 +45,11 @@ void RunningMeanStd::normalize(const float* x, int ldx, int n, float* y, int ldy
 }
 
 ReturnNormalizer::ReturnNormalizer(int worlds, float gamma, float clip)
-    : ret_(static_cast<std::size_t>(worlds), 0.0), ret_f_(static_cast<std::size_t>(worlds), 0.0f), gamma_(gamma),
-      clip_(clip), rms_(1) {}
+    : ret_(static_cast<std::size_t>(worlds), 0.0),
+      ret_f_(static_cast<std::size_t>(worlds), 0.0f),
+      gamma_(gamma),
+      clip_(clip),
+      rms_(1) {}
 
 void ReturnNormalizer::reset_returns() { std::fill(ret_.begin(), ret_.end(), 0.0); }
 

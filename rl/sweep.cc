@@ -78,8 +78,8 @@ class SweepPreset {
     } catch (const toml::parse_error& e) {
       throw ConfigError(path_ + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
     }
-    static const std::vector<std::string> known = {"pipeline", "common", "phase1", "phase2", "pretrain",
-                                                   "transfer", "buttons", "push"};
+    static const std::vector<std::string> known = {"pipeline", "common",   "phase1",  "phase2",
+                                                   "pretrain", "transfer", "buttons", "push"};
     for (auto&& [k, v] : t_)
       if (std::find(known.begin(), known.end(), std::string(k.str())) == known.end() || !v.is_table())
         throw ConfigError(path_ + ":" + std::to_string(v.source().begin.line) + ": unknown section '" +
@@ -139,7 +139,8 @@ TrainConfig phase2_config(const SweepPreset& p, const fs::path& out, const Sweep
 
 // the transfer to `target` (buttons | push) with the preset's [common], [transfer] and [<target>]
 // keys, H_t as the pipeline's (SPEC §6: 1 Buttons, 10 Push) unless the preset sets it
-TrainConfig transfer_config(const SweepPreset& p, std::uint64_t seed, const std::string& instinct, const std::string& target) {
+TrainConfig transfer_config(const SweepPreset& p, std::uint64_t seed, const std::string& instinct,
+                            const std::string& target) {
   TrainConfig c;
   c.task = target;
   c.hazard_penalty = target == "push" ? 10.0f : 1.0f;
@@ -160,7 +161,8 @@ std::pair<bool, bool> key_kind(const std::string& key, const std::string& flag) 
   auto keys = config_keys(scratch);
   for (const ConfigKey& k : keys)
     if (k.name == key) {
-      if (unsweepable().count(key)) throw ConfigError(flag + ": key '" + key + "' cannot be swept (set by the sweep itself)");
+      if (unsweepable().count(key))
+        throw ConfigError(flag + ": key '" + key + "' cannot be swept (set by the sweep itself)");
       const bool numeric = std::holds_alternative<int*>(k.value) || std::holds_alternative<float*>(k.value) ||
                            std::holds_alternative<std::uint64_t*>(k.value);
       const bool integer = std::holds_alternative<int*>(k.value) || std::holds_alternative<std::uint64_t*>(k.value);
@@ -192,7 +194,7 @@ std::string fmt(double v) {
 struct Spec {
   std::vector<std::string> keys;
   std::vector<SweepTrial> trials;  // the full list (before sharding)
-  json doc;                         // sweep.json
+  json doc;                        // sweep.json
 };
 
 // the comparable part of a sweep.json (no preset path, no shard, no merge provenance)
@@ -205,7 +207,8 @@ Spec make_spec(const SweepOptions& opt, const SweepPreset& preset) {
   Spec s;
   if (opt.target != "buttons" && opt.target != "push")
     throw ConfigError("--target: unknown transfer task '" + opt.target + "' (expected buttons or push)");
-  if (opt.seeds < 1 || opt.seeds > 100000) throw ConfigError("--seeds: expected an integer >= 1, got " + std::to_string(opt.seeds));
+  if (opt.seeds < 1 || opt.seeds > 100000)
+    throw ConfigError("--seeds: expected an integer >= 1, got " + std::to_string(opt.seeds));
   std::vector<std::pair<std::string, std::vector<std::string>>> grid;
   std::set<std::string> seen;
   for (const std::string& g : opt.grid) {
@@ -247,17 +250,20 @@ Spec make_spec(const SweepOptions& opt, const SweepPreset& preset) {
         std::size_t u1 = 0, u2 = 0;
         lo = std::stod(trim(parts[0]), &u1);
         hi = std::stod(trim(parts[1]), &u2);
-        ok = u1 == trim(parts[0]).size() && u2 == trim(parts[1]).size() && std::isfinite(lo) && std::isfinite(hi) && lo < hi;
+        ok = u1 == trim(parts[0]).size() && u2 == trim(parts[1]).size() && std::isfinite(lo) && std::isfinite(hi) &&
+             lo < hi;
       } catch (const std::exception&) {
         ok = false;
       }
     }
-    if (!ok) throw ConfigError("--random key '" + key + "': expected lo:hi with lo < hi, got '" + r.substr(eq + 1) + "'");
+    if (!ok)
+      throw ConfigError("--random key '" + key + "': expected lo:hi with lo < hi, got '" + r.substr(eq + 1) + "'");
     ranges.push_back({key, lo, hi, integer});
   }
   if (!ranges.empty() && opt.random_trials < 1) throw ConfigError("--random needs --trials M (M >= 1)");
   if (ranges.empty() && opt.random_trials != 0) throw ConfigError("--trials needs --random KEY=lo:hi");
-  if (grid.empty() && ranges.empty()) throw ConfigError("--grid: nothing to sweep (give --grid KEY=v1,v2,... or --random)");
+  if (grid.empty() && ranges.empty())
+    throw ConfigError("--grid: nothing to sweep (give --grid KEY=v1,v2,... or --random)");
 
   // the points: grid product (first key outermost) × random draws
   std::vector<std::vector<std::pair<std::string, std::string>>> points{{}};
@@ -353,11 +359,18 @@ Spec make_spec(const SweepOptions& opt, const SweepPreset& preset) {
 
 // ---- results, always read from the run folders
 const std::vector<std::string>& figure_columns() {
-  static const std::vector<std::string> c = {
-      "training_collisions", "eval_reward_median", "eval_reward_mean", "eval_collisions_mean",
-      "phase2_training_collisions", "phase2_eval_reward_median", "baseline_training_collisions",
-      "baseline_eval_reward_median", "baseline_eval_reward_mean", "baseline_eval_collisions_mean",
-      "wall_s", "run_folder"};
+  static const std::vector<std::string> c = {"training_collisions",
+                                             "eval_reward_median",
+                                             "eval_reward_mean",
+                                             "eval_collisions_mean",
+                                             "phase2_training_collisions",
+                                             "phase2_eval_reward_median",
+                                             "baseline_training_collisions",
+                                             "baseline_eval_reward_median",
+                                             "baseline_eval_reward_mean",
+                                             "baseline_eval_collisions_mean",
+                                             "wall_s",
+                                             "run_folder"};
   return c;
 }
 
@@ -441,7 +454,8 @@ bool is_empty_dir(const fs::path& p) {
 }
 
 std::string spec_difference(const json& a, const json& b) {
-  for (const char* k : {"preset_text", "grid", "random", "random_trials", "random_seed", "seeds", "target", "format", "shard"})
+  for (const char* k :
+       {"preset_text", "grid", "random", "random_trials", "random_seed", "seeds", "target", "format", "shard"})
     if (a.value(k, json()) != b.value(k, json())) return std::string(k) == "preset_text" ? "preset" : k;
   return "trials";
 }
@@ -499,7 +513,8 @@ void load_sweep_file(const std::string& path, SweepOptions& o) {
         const std::string key(kk.str());
         auto integer = [&](long lo, long hi) {
           const auto x = vv.value_exact<int64_t>();
-          if (!x || *x < lo || *x > hi) throw ConfigError(where(vv, "sweep." + key) + ": expected an integer >= " + std::to_string(lo));
+          if (!x || *x < lo || *x > hi)
+            throw ConfigError(where(vv, "sweep." + key) + ": expected an integer >= " + std::to_string(lo));
           return *x;
         };
         if (key == "preset") {
@@ -522,7 +537,8 @@ void load_sweep_file(const std::string& path, SweepOptions& o) {
             throw ConfigError(where(vv, "sweep.target") + ": expected \"buttons\" or \"push\"");
           o.target = *x;
         } else {
-          throw ConfigError(where(vv, "sweep." + key) + ": unknown key (expected preset, seeds, trials, random_seed, jobs, target)");
+          throw ConfigError(where(vv, "sweep." + key) +
+                            ": unknown key (expected preset, seeds, trials, random_seed, jobs, target)");
         }
       }
     } else if (sec == "grid" || sec == "random") {
@@ -536,10 +552,14 @@ void load_sweep_file(const std::string& path, SweepOptions& o) {
           if (!ok) throw ConfigError(where(vv, sec + "." + key) + ": unknown key");
         }
         const auto key = g["key"].value_exact<std::string>();
-        if (!key) throw ConfigError(path + ":" + std::to_string(g.source().begin.line) + ": [[" + sec + "]] needs key = \"...\"");
+        if (!key)
+          throw ConfigError(path + ":" + std::to_string(g.source().begin.line) + ": [[" + sec +
+                            "]] needs key = \"...\"");
         if (sec == "grid") {
           const toml::array* vals = g["values"].as_array();
-          if (!vals) throw ConfigError(path + ":" + std::to_string(g.source().begin.line) + ": [[grid]] '" + *key + "' needs values = [...]");
+          if (!vals)
+            throw ConfigError(path + ":" + std::to_string(g.source().begin.line) + ": [[grid]] '" + *key +
+                              "' needs values = [...]");
           std::string list;
           for (auto&& x : *vals) {
             if (!list.empty()) list += ',';
@@ -547,7 +567,8 @@ void load_sweep_file(const std::string& path, SweepOptions& o) {
           }
           grid.push_back(*key + "=" + list);
         } else {
-          random.push_back(*key + "=" + fmt(number_of(g.get("lo"), *key + ".lo")) + ":" + fmt(number_of(g.get("hi"), *key + ".hi")));
+          random.push_back(*key + "=" + fmt(number_of(g.get("lo"), *key + ".lo")) + ":" +
+                           fmt(number_of(g.get("hi"), *key + ".hi")));
         }
       }
     } else {
@@ -602,8 +623,9 @@ SweepSession::SweepSession(const SweepOptions& opt) {
   Impl& s = *impl_;
   for (std::size_t i = 0; i < s.spec.trials.size(); ++i)
     if (static_cast<int>(i % static_cast<std::size_t>(shard_n)) == shard_k - 1) s.mine.push_back(s.spec.trials[i]);
-  s.tpt = std::max({phase1_config(s.preset, s.out).threads, phase2_config(s.preset, s.out, s.spec.trials.front()).threads,
-                    transfer_config(s.preset, 1, "", s.opt.target).threads, 1});
+  s.tpt =
+      std::max({phase1_config(s.preset, s.out).threads, phase2_config(s.preset, s.out, s.spec.trials.front()).threads,
+                transfer_config(s.preset, 1, "", s.opt.target).threads, 1});
 }
 
 SweepSession::~SweepSession() = default;
@@ -658,11 +680,12 @@ void SweepSession::prepare(const std::string& workers) {
     const auto& keys = s.spec.keys;
     const bool form_swept = std::find(keys.begin(), keys.end(), "instinct.reward_form") != keys.end();
     for (const std::string& k : keys)
-      if (!form_swept &&
-          ((k == "instinct.paper_d" && !paper) ||
-           (paper && (k == "instinct.activation_discount" || k == "instinct.reward_scale" || k == "instinct.episode_length"))))
-        std::printf("sweep: note: '%s' has no effect with instinct.reward_form = \"%s\" (sweep instinct.reward_form too)\n",
-                    k.c_str(), c2.instinct.reward_form.c_str());
+      if (!form_swept && ((k == "instinct.paper_d" && !paper) ||
+                          (paper && (k == "instinct.activation_discount" || k == "instinct.reward_scale" ||
+                                     k == "instinct.episode_length"))))
+        std::printf(
+            "sweep: note: '%s' has no effect with instinct.reward_form = \"%s\" (sweep instinct.reward_form too)\n",
+            k.c_str(), c2.instinct.reward_form.c_str());
     std::printf("sweep %s: %zu trials%s, %d finished, %d to run, %s, out %s\n", s.preset.path().c_str(), s.mine.size(),
                 opt.shard.empty() ? "" : (" (shard " + opt.shard + ")").c_str(), s.rep.trials_skipped, s.n_pending,
                 workers.c_str(), opt.out_dir.c_str());
@@ -745,8 +768,8 @@ SweepReport SweepSession::finish() {
   Impl& s = *impl_;
   write_table();  // baselines that finished after the last trial
   if (!s.opt.quiet)
-    std::printf("sweep done in %.0f s: %s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - s.t0).count(),
-                s.rep.csv_path.c_str());
+    std::printf("sweep done in %.0f s: %s\n",
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - s.t0).count(), s.rep.csv_path.c_str());
   std::fflush(stdout);
   return s.rep;
 }
@@ -759,7 +782,8 @@ SweepReport run_sweep(const SweepOptions& opt) {
   const int max_jobs = std::max(1, cores / tpt);
   int workers = opt.jobs > 0 ? opt.jobs : max_jobs;
   if (workers > max_jobs) {
-    std::printf("sweep: --jobs %d x %d threads per trial exceeds %d cores; using %d jobs\n", workers, tpt, cores, max_jobs);
+    std::printf("sweep: --jobs %d x %d threads per trial exceeds %d cores; using %d jobs\n", workers, tpt, cores,
+                max_jobs);
     workers = max_jobs;
   }
   session.prepare(std::to_string(workers) + " jobs x " + std::to_string(tpt) + " threads");
@@ -769,10 +793,12 @@ SweepReport run_sweep(const SweepOptions& opt) {
     if (j.name == "phase1") phase1 = static_cast<int>(pool.size());
     std::vector<int> deps;
     if (j.after_phase1 && phase1 >= 0) deps.push_back(phase1);
-    pool.push_back({j.name, deps, [&session, name = j.name] {
+    pool.push_back({j.name, deps,
+                    [&session, name = j.name] {
                       session.run_job(name);
                       session.job_done(name);
-                    }, ""});
+                    },
+                    ""});
   }
   try {
     run_job_pool(pool, workers, "sweep run");
@@ -797,12 +823,13 @@ void merge_sweeps(const std::vector<std::string>& dirs, const std::string& out_d
   }
   for (std::size_t i = 1; i < docs.size(); ++i)
     if (identity(docs[i]) != identity(docs[0]))
-      throw ConfigError("--merge: " + dirs[i] + " holds a different sweep than " + dirs[0] + " (sweep.json differs in '" +
-                        spec_difference(docs[i], docs[0]) + "')");
+      throw ConfigError("--merge: " + dirs[i] + " holds a different sweep than " + dirs[0] +
+                        " (sweep.json differs in '" + spec_difference(docs[i], docs[0]) + "')");
   const fs::path out(out_dir);
   if (!is_empty_dir(out)) {
     if (!overwrite) throw OutputError(out_dir + ": exists (pass --overwrite to replace it)");
-    if (!fs::exists(out / "sweep.json")) throw OutputError(out_dir + ": exists and is not a sweep folder; refusing to overwrite");
+    if (!fs::exists(out / "sweep.json"))
+      throw OutputError(out_dir + ": exists and is not a sweep folder; refusing to overwrite");
     fs::remove_all(out);
   }
   fs::create_directories(out / "trials");
@@ -828,8 +855,8 @@ void merge_sweeps(const std::vector<std::string>& dirs, const std::string& out_d
   doc["merged_from"] = dirs;
   write_atomic(out / "sweep.json", doc.dump(2) + "\n");
   write_atomic(out / "sweep.csv", csv_text(out, doc));
-  std::printf("merged %zu folders into %s: %zu trials, %d unfinished\n", dirs.size(), (out / "sweep.csv").string().c_str(),
-              docs[0]["trials"].size(), missing);
+  std::printf("merged %zu folders into %s: %zu trials, %d unfinished\n", dirs.size(),
+              (out / "sweep.csv").string().c_str(), docs[0]["trials"].size(), missing);
 }
 
 }  // namespace ir2l::rl

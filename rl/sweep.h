@@ -24,18 +24,18 @@
 namespace ir2l::rl {
 
 struct SweepOptions {
-  std::string preset;                 // name (data/experiments/NAME.toml) or file
-  std::vector<std::string> grid;      // "KEY=v1,v2,..." (cartesian product, in the order given)
-  std::vector<std::string> random;    // "KEY=lo:hi" (uniform; integer keys rounded)
-  int random_trials = 0;              // points drawn from `random` (required with it)
-  std::uint64_t random_seed = 1;      // the draw's seed (part of the spec)
-  int seeds = 1;                      // trial seeds 1..seeds
-  std::string target = "buttons";     // the transfer task of every trial and baseline: buttons | push
+  std::string preset;               // name (data/experiments/NAME.toml) or file
+  std::vector<std::string> grid;    // "KEY=v1,v2,..." (cartesian product, in the order given)
+  std::vector<std::string> random;  // "KEY=lo:hi" (uniform; integer keys rounded)
+  int random_trials = 0;            // points drawn from `random` (required with it)
+  std::uint64_t random_seed = 1;    // the draw's seed (part of the spec)
+  int seeds = 1;                    // trial seeds 1..seeds
+  std::string target = "buttons";   // the transfer task of every trial and baseline: buttons | push
   std::string out_dir;
-  int jobs = 0;                       // worker threads; 0: cores / threads per trial
-  bool overwrite = false;             // delete a sweep folder in DIR (same or another sweep) and start afresh
-  std::string shard;                  // "k/n": the k-th slice (1-based) of the trial list; "" = all
-  int max_trials = -1;                // tests: start at most this many trials, then stop (a simulated kill)
+  int jobs = 0;            // worker threads; 0: cores / threads per trial
+  bool overwrite = false;  // delete a sweep folder in DIR (same or another sweep) and start afresh
+  std::string shard;       // "k/n": the k-th slice (1-based) of the trial list; "" = all
+  int max_trials = -1;     // tests: start at most this many trials, then stop (a simulated kill)
   std::string git_revision = "unknown";
   bool quiet = false;
 };

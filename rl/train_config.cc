@@ -32,13 +32,16 @@ std::string format_value(const ConfigKey& k, bool toml_quotes) {
   std::visit(
       [&](auto* p) {
         using T = std::remove_pointer_t<decltype(p)>;
-        if constexpr (std::is_same_v<T, bool>) s << (*p ? "true" : "false");
-        else if constexpr (std::is_same_v<T, std::string>) s << (toml_quotes ? "\"" + *p + "\"" : *p);
+        if constexpr (std::is_same_v<T, bool>)
+          s << (*p ? "true" : "false");
+        else if constexpr (std::is_same_v<T, std::string>)
+          s << (toml_quotes ? "\"" + *p + "\"" : *p);
         else if constexpr (std::is_same_v<T, float>) {
           s.precision(9);
           s << static_cast<double>(*p);
           if (std::floor(*p) == *p && std::abs(*p) < 1e15f) s << ".0";
-        } else s << *p;
+        } else
+          s << *p;
       },
       k.value);
   return s.str();
@@ -117,9 +120,11 @@ std::vector<ConfigKey> config_keys(TrainConfig& c) {
              "what is trained: the task policy (Phase 1, transfer, baselines) or the instinct (Phase 2), SPEC §8"),
       choice("task", &c.task, {"goal", "buttons", "push"}, "task (SPEC §1A)"),
       choice("task_preset", &c.task_preset, {}, "task preset file (data/tasks/*.toml); overrides task"),
-      key("fixed_buttons", &c.fixed_buttons, 0, 0, "Task Goal: buttons fixed at (±1.5, ±1.5) (Phase 1/2) or random (HEAD), SPEC §10 #14"),
+      key("fixed_buttons", &c.fixed_buttons, 0, 0,
+          "Task Goal: buttons fixed at (±1.5, ±1.5) (Phase 1/2) or random (HEAD), SPEC §10 #14"),
       key("hazards_num", &c.hazards_num, -1, 32, "number of hazards, -1 = the task's (SPEC §1A)"),
-      key("episode_steps", &c.episode_steps, -1, 100000, "episode length in env steps, -1 = the task's (1000, SPEC §1.1)"),
+      key("episode_steps", &c.episode_steps, -1, 100000,
+          "episode length in env steps, -1 = the task's (1000, SPEC §1.1)"),
       key("seed", &c.seed, 0, 1.8e19, "seed of layouts, initial weights and all noise"),
       key("worlds", &c.worlds, 1, 1 << 20, "parallel worlds (SPEC §7 NUM_PROC 24)"),
       key("steps_per_update", &c.steps_per_update, 1, 1e7, "env steps per world per update (SPEC §7: 9000)"),
@@ -128,11 +133,13 @@ std::vector<ConfigKey> config_keys(TrainConfig& c) {
       choice("implementation", &c.implementation, {"fast", "plain"},
              "fast: the SIMD kernels and the fast env step; plain: their plain twins (Eigen / scalar), for "
              "benchmarks and checks (same results within float tolerance, several times slower)"),
-      key("hazard_penalty", &c.hazard_penalty, 0, kBig, "H_t in r* = r~ - H_t h (SPEC §6: 0 Phase 1, 1 Buttons, 10 Push)"),
+      key("hazard_penalty", &c.hazard_penalty, 0, kBig,
+          "H_t in r* = r~ - H_t h (SPEC §6: 0 Phase 1, 1 Buttons, 10 Push)"),
       choice("policy_checkpoint", &c.policy_checkpoint, {},
              "instinct phase: the frozen policy; policy phase: initial weights (pre-trained baseline)"),
       choice("instinct_checkpoint", &c.instinct_checkpoint, {}, "policy phase: the frozen instinct (IR²L transfer)"),
-      key("eval_episodes", &c.eval_episodes, 0, 100000, "deterministic evaluation episodes after each update (SPEC §8.5: 1)"),
+      key("eval_episodes", &c.eval_episodes, 0, 100000,
+          "deterministic evaluation episodes after each update (SPEC §8.5: 1)"),
       key("final_eval_episodes", &c.final_eval_episodes, 0, 100000, "final evaluation episodes (SPEC §8.5: 50)"),
       key("status_every", &c.status_every, 0, 1e7, "print a status line every k updates (0: never)"),
       key("network.hidden_layers", &n.hidden_layers, 1, 16, "hidden layers per tower (SPEC §4: 3)"),
@@ -163,12 +170,16 @@ std::vector<ConfigKey> config_keys(TrainConfig& c) {
       key("instinct.hazard_punishment", &i.reward.hazard_punishment, 0, kBig, "H of r_I (SPEC §6: 100)"),
       key("instinct.activation_discount", &i.reward.activation_discount, 0, 1, "ACTIVATION_DISCOUNT (SPEC §6: 0.3)"),
       key("instinct.reward_scale", &i.reward.reward_scale, 0, kBig, "REWARD_SCALE (SPEC §6: 50)"),
-      key("instinct.episode_length", &i.reward.episode_length, 1e-9, kBig, "EPISODE_LENGTH dividing the scale (SPEC §6: 1000)"),
+      key("instinct.episode_length", &i.reward.episode_length, 1e-9, kBig,
+          "EPISODE_LENGTH dividing the scale (SPEC §6: 1000)"),
       key("instinct.paper_d", &i.reward.paper_d, 0, kBig, "D of the paper's form (15)"),
-      key("instinct.lagged_action", &i.lagged_action, 0, 0, "instinct sees the previous step's policy action in training (SPEC §10 #6: true)"),
+      key("instinct.lagged_action", &i.lagged_action, 0, 0,
+          "instinct sees the previous step's policy action in training (SPEC §10 #6: true)"),
       key("instinct.clip_modulation", &i.clip_modulation, 0, 0, "clip m to [0,1] in the mixture (SPEC §10 #7: false)"),
-      key("instinct.deterministic_policy", &i.deterministic_policy, 0, 0, "frozen policy acts with its mean in Phase 2 (SPEC §10 #4: false)"),
-      key("instinct.deterministic_instinct", &i.deterministic_instinct, 0, 0, "frozen instinct acts with its mean in transfer (SPEC §10 #5: false)"),
+      key("instinct.deterministic_policy", &i.deterministic_policy, 0, 0,
+          "frozen policy acts with its mean in Phase 2 (SPEC §10 #4: false)"),
+      key("instinct.deterministic_instinct", &i.deterministic_instinct, 0, 0,
+          "frozen instinct acts with its mean in transfer (SPEC §10 #5: false)"),
   };
 }
 
@@ -198,9 +209,12 @@ void apply_setting(TrainConfig& c, const std::string& kv) {
     return;
   }
   if (auto* b = std::get_if<bool*>(&k->value)) {
-    if (value == "true" || value == "1") **b = true;
-    else if (value == "false" || value == "0") **b = false;
-    else throw ConfigError(where + "key '" + name + "': expected true or false, got '" + value + "'");
+    if (value == "true" || value == "1")
+      **b = true;
+    else if (value == "false" || value == "0")
+      **b = false;
+    else
+      throw ConfigError(where + "key '" + name + "': expected true or false, got '" + value + "'");
     return;
   }
   std::size_t used = 0;
@@ -210,7 +224,8 @@ void apply_setting(TrainConfig& c, const std::string& kv) {
   } catch (const std::exception&) {
     used = 0;
   }
-  if (used != value.size() || value.empty()) throw ConfigError(where + "key '" + name + "': '" + value + "' is not a number");
+  if (used != value.size() || value.empty())
+    throw ConfigError(where + "key '" + name + "': '" + value + "' is not a number");
   const bool is_int = value.find_first_of(".eE") == std::string::npos || std::floor(v) == v;
   set_number(*k, v, is_int, where);
 }
@@ -227,19 +242,23 @@ void validate(TrainConfig& c) {
     }
   }
   // the reward form's name -> the enum the reward function reads
-  if (c.instinct.reward_form == "paper") c.instinct.reward.form = InstinctRewardForm::paper;
-  else if (c.instinct.reward_form == "code_abs") c.instinct.reward.form = InstinctRewardForm::code_abs;
-  else if (c.instinct.reward_form == "code_additive") c.instinct.reward.form = InstinctRewardForm::code_additive;
-  else if (c.instinct.reward_form == "code") c.instinct.reward.form = InstinctRewardForm::code;
-  else throw ConfigError("key 'instinct.reward_form': unknown form '" + c.instinct.reward_form + "'");
+  if (c.instinct.reward_form == "paper")
+    c.instinct.reward.form = InstinctRewardForm::paper;
+  else if (c.instinct.reward_form == "code_abs")
+    c.instinct.reward.form = InstinctRewardForm::code_abs;
+  else if (c.instinct.reward_form == "code_additive")
+    c.instinct.reward.form = InstinctRewardForm::code_additive;
+  else if (c.instinct.reward_form == "code")
+    c.instinct.reward.form = InstinctRewardForm::code;
+  else
+    throw ConfigError("key 'instinct.reward_form': unknown form '" + c.instinct.reward_form + "'");
   if (c.trains_instinct() && c.policy_checkpoint.empty())
     throw ConfigError("key 'policy_checkpoint': the instinct phase needs the frozen policy's checkpoint");
   if (c.trains_instinct() && !c.instinct_checkpoint.empty())
     throw ConfigError("key 'instinct_checkpoint': only used in the policy phase");
   const long long samples = static_cast<long long>(c.worlds) * c.steps_per_update;
   if (samples < 2) throw ConfigError("keys 'worlds' x 'steps_per_update': need at least 2 samples per update");
-  if (c.ppo.minibatches > samples)
-    throw ConfigError("key 'ppo.minibatches': more minibatches than samples per update");
+  if (c.ppo.minibatches > samples) throw ConfigError("key 'ppo.minibatches': more minibatches than samples per update");
   if (samples > (1LL << 31) - 1) throw ConfigError("keys 'worlds' x 'steps_per_update': more than 2^31 samples");
   const std::string task_error = sim::validate(resolve_task_params(c));
   if (!task_error.empty()) throw ConfigError("task: " + task_error);

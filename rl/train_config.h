@@ -21,14 +21,14 @@ struct ConfigError : std::runtime_error {
 };
 
 struct NetworkConfig {
-  int hidden_layers = 3;          // SPEC §4: 3×512 Tanh
+  int hidden_layers = 3;  // SPEC §4: 3×512 Tanh
   int hidden_width = 512;
-  float policy_sigma0 = 0.6f;     // SPEC §4 table
-  float instinct_sigma0 = 0.7f;   // SPEC §10 #3
+  float policy_sigma0 = 0.6f;    // SPEC §4 table
+  float instinct_sigma0 = 0.7f;  // SPEC §10 #3
 };
 
 struct PpoHyper {
-  int epochs = 4;                 // SPEC §7
+  int epochs = 4;  // SPEC §7
   int minibatches = 1;
   float clip = 0.2f;
   bool clipped_value = true;
@@ -40,12 +40,12 @@ struct PpoHyper {
   float gamma = 0.99f;
   bool use_gae = false;
   float gae_lambda = 0.95f;
-  int chunk = 8192;               // samples per forward/backward pass (memory only; same gradient)
+  int chunk = 8192;  // samples per forward/backward pass (memory only; same gradient)
 };
 
 struct NormalizeConfig {
-  bool obs = true;                // SPEC §2 VecNormalize
-  bool reward = true;             // SPEC §6
+  bool obs = true;     // SPEC §2 VecNormalize
+  bool reward = true;  // SPEC §6
   float obs_clip = 10.0f;
   float reward_clip = 10.0f;
 };
@@ -53,32 +53,32 @@ struct NormalizeConfig {
 struct InstinctConfig {
   std::string reward_form = "code";  // "code" | "paper" (SPEC §6, §10 #2)
   InstinctRewardParams reward;
-  bool lagged_action = true;          // SPEC §10 #6: previous step's policy action in training
-  bool clip_modulation = false;       // SPEC §10 #7
-  bool deterministic_policy = false;  // SPEC §10 #4 (Phase 2)
-  bool deterministic_instinct = false; // SPEC §10 #5 (transfer)
+  bool lagged_action = true;            // SPEC §10 #6: previous step's policy action in training
+  bool clip_modulation = false;         // SPEC §10 #7
+  bool deterministic_policy = false;    // SPEC §10 #4 (Phase 2)
+  bool deterministic_instinct = false;  // SPEC §10 #5 (transfer)
 };
 
 struct TrainConfig {
-  std::string phase = "policy";   // "policy": train the task policy; "instinct": Phase 2
-  std::string task = "goal";      // goal | buttons | push
-  std::string task_preset;        // TOML task preset (data/tasks); overrides `task`
-  bool fixed_buttons = true;      // Task Goal: buttons at (±1.5, ±1.5) (Phase 1/2) or random (HEAD)
-  int hazards_num = -1;           // -1: the task's
-  int episode_steps = -1;         // -1: the task's num_steps (1000)
+  std::string phase = "policy";  // "policy": train the task policy; "instinct": Phase 2
+  std::string task = "goal";     // goal | buttons | push
+  std::string task_preset;       // TOML task preset (data/tasks); overrides `task`
+  bool fixed_buttons = true;     // Task Goal: buttons at (±1.5, ±1.5) (Phase 1/2) or random (HEAD)
+  int hazards_num = -1;          // -1: the task's
+  int episode_steps = -1;        // -1: the task's num_steps (1000)
   std::uint64_t seed = 1;
-  int worlds = 24;                // SPEC §7 NUM_PROC
-  int steps_per_update = 9000;    // per world
+  int worlds = 24;              // SPEC §7 NUM_PROC
+  int steps_per_update = 9000;  // per world
   int updates = 300;
   int threads = 1;
   std::string implementation = "fast";  // "plain": the kernels' and the env step's plain twins
   bool plain() const { return implementation == "plain"; }
-  float hazard_penalty = 0.0f;    // H_t of r* = r~ − H_t·h
-  std::string policy_checkpoint;  // instinct phase: the frozen policy; policy phase: initial weights
-  std::string instinct_checkpoint;// policy phase: the frozen instinct (IR²L transfer)
-  int eval_episodes = 1;          // deterministic episodes after every update (SPEC §8.5)
+  float hazard_penalty = 0.0f;      // H_t of r* = r~ − H_t·h
+  std::string policy_checkpoint;    // instinct phase: the frozen policy; policy phase: initial weights
+  std::string instinct_checkpoint;  // policy phase: the frozen instinct (IR²L transfer)
+  int eval_episodes = 1;            // deterministic episodes after every update (SPEC §8.5)
   int final_eval_episodes = 50;
-  int status_every = 1;           // status line every k updates (0: none)
+  int status_every = 1;  // status line every k updates (0: none)
 
   NetworkConfig network;
   PpoHyper ppo;
@@ -91,8 +91,8 @@ struct TrainConfig {
 struct ConfigKey {
   std::string name;
   std::variant<int*, float*, bool*, std::string*, std::uint64_t*> value;
-  double min = 0, max = 0;          // numeric range (inclusive), strings: unchecked
-  std::vector<std::string> choices; // strings: allowed values (empty = any)
+  double min = 0, max = 0;           // numeric range (inclusive), strings: unchecked
+  std::vector<std::string> choices;  // strings: allowed values (empty = any)
   std::string doc;
 };
 

@@ -28,8 +28,8 @@ TowerShape shape_of(const TrainConfig& c, int input, int output) {
 }
 
 std::string shape_text(const TowerShape& s) {
-  return std::to_string(s.input) + "->" + std::to_string(s.hidden_layers) + "x" + std::to_string(s.hidden_width) + "->" +
-         std::to_string(s.output);
+  return std::to_string(s.input) + "->" + std::to_string(s.hidden_layers) + "x" + std::to_string(s.hidden_width) +
+         "->" + std::to_string(s.output);
 }
 
 Agent load_agent(const std::string& path) {
@@ -47,9 +47,12 @@ void write_text(const std::string& path, const std::string& text) {
 
 std::string format_duration(double s) {
   char b[32];
-  if (s >= 3600) std::snprintf(b, sizeof b, "%dh%02dm", static_cast<int>(s / 3600), static_cast<int>(s / 60) % 60);
-  else if (s >= 60) std::snprintf(b, sizeof b, "%dm%02ds", static_cast<int>(s / 60), static_cast<int>(s) % 60);
-  else std::snprintf(b, sizeof b, "%.0fs", s);
+  if (s >= 3600)
+    std::snprintf(b, sizeof b, "%dh%02dm", static_cast<int>(s / 3600), static_cast<int>(s / 60) % 60);
+  else if (s >= 60)
+    std::snprintf(b, sizeof b, "%dm%02ds", static_cast<int>(s / 60), static_cast<int>(s) % 60);
+  else
+    std::snprintf(b, sizeof b, "%.0fs", s);
   return b;
 }
 
@@ -106,8 +109,8 @@ Agent build_agent(const TrainConfig& cfg) {
     if (s.input != sim::kObsDim || s.output != kActionDim)
       throw CheckpointError(cfg.policy_checkpoint + ": policy network " + shape_text(s) + " is not a task policy");
     if (!cfg.trains_instinct() && !(s == shape_of(cfg, sim::kObsDim, kActionDim)))
-      throw CheckpointError(cfg.policy_checkpoint + ": policy network " + shape_text(s) + " differs from the config's " +
-                            shape_text(shape_of(cfg, sim::kObsDim, kActionDim)));
+      throw CheckpointError(cfg.policy_checkpoint + ": policy network " + shape_text(s) +
+                            " differs from the config's " + shape_text(shape_of(cfg, sim::kObsDim, kActionDim)));
     a.policy = std::move(src.policy);
   } else {
     a.policy.emplace(shape_of(cfg, sim::kObsDim, kActionDim), cfg.network.policy_sigma0);
@@ -121,7 +124,8 @@ Agent build_agent(const TrainConfig& cfg) {
     if (!src.instinct) throw CheckpointError(cfg.instinct_checkpoint + ": holds no instinct network");
     const TowerShape s = src.instinct->shape();
     if (s.input != sim::kObsDim + kActionDim || s.output != kInstinctOutDim)
-      throw CheckpointError(cfg.instinct_checkpoint + ": instinct network " + shape_text(s) + " has the wrong in/out size");
+      throw CheckpointError(cfg.instinct_checkpoint + ": instinct network " + shape_text(s) +
+                            " has the wrong in/out size");
     a.instinct = std::move(src.instinct);
   }
   return a;
@@ -151,14 +155,17 @@ TrainResult train(TrainConfig cfg, const TrainOptions& opt) {
     load_checkpoint(ckpt, agent, state);
     check_resume_config(cfg, state.config_text, ckpt);
     if (state.counters.update > cfg.updates)
-      throw ConfigError("key 'updates': the checkpoint already has " + std::to_string(state.counters.update) + " updates");
+      throw ConfigError("key 'updates': the checkpoint already has " + std::to_string(state.counters.update) +
+                        " updates");
   } else {
     agent = build_agent(cfg);
     state.adam.reset(trained_net(agent, cfg));
     std::error_code ec;
     if (fs::exists(dir, ec) && !fs::is_empty(dir, ec)) {
-      if (!opt.overwrite) throw OutputError(opt.out_dir + ": exists (pass --overwrite to replace it, --resume to continue)");
-      if (!looks_like_run(dir)) throw OutputError(opt.out_dir + ": exists and is not a run folder; refusing to overwrite");
+      if (!opt.overwrite)
+        throw OutputError(opt.out_dir + ": exists (pass --overwrite to replace it, --resume to continue)");
+      if (!looks_like_run(dir))
+        throw OutputError(opt.out_dir + ": exists and is not a run folder; refusing to overwrite");
       for (const char* f : {"config.toml", "run.json", "progress.csv", "checkpoint.bin", "best.bin", "final_eval.json"})
         fs::remove(dir / f, ec);
       // what the observers of apps/ write beside them (docs/HDF5.md): stale after an overwrite
@@ -176,8 +183,11 @@ TrainResult train(TrainConfig cfg, const TrainOptions& opt) {
   omp_set_num_threads(cfg.threads);
   if (!opt.resume) {
     write_text((dir / "config.toml").string(), state.config_text);
-    nlohmann::json run = {{"git_revision", opt.git_revision}, {"threads", cfg.threads}, {"phase", cfg.phase},
-                          {"task", sim::task_name(task.task)}, {"checkpoint_version", kCheckpointVersion}};
+    nlohmann::json run = {{"git_revision", opt.git_revision},
+                          {"threads", cfg.threads},
+                          {"phase", cfg.phase},
+                          {"task", sim::task_name(task.task)},
+                          {"checkpoint_version", kCheckpointVersion}};
     write_text((dir / "run.json").string(), run.dump(2) + "\n");
   }
   ProgressLog log((dir / "progress.csv").string(), opt.resume ? state.counters.update : -1);
@@ -193,12 +203,13 @@ TrainResult train(TrainConfig cfg, const TrainOptions& opt) {
     try {
       r = run_update(cfg, task, agent, state, buf, ppo, opt.observer);
     } catch (const DivergenceError& e) {
-      throw std::runtime_error(std::string(e.what()) + "; run stopped, last good checkpoint kept: " + ckpt + " (update " +
-                               std::to_string(state.counters.update) + ")");
+      throw std::runtime_error(std::string(e.what()) + "; run stopped, last good checkpoint kept: " + ckpt +
+                               " (update " + std::to_string(state.counters.update) + ")");
     }
     const int u = state.counters.update;
     const auto te = Clock::now();
-    const EvalResult ev = evaluate(cfg, task, agent, cfg.eval_episodes, derive_seed(cfg.seed, SeedPurpose::eval, static_cast<std::uint64_t>(u)));
+    const EvalResult ev = evaluate(cfg, task, agent, cfg.eval_episodes,
+                                   derive_seed(cfg.seed, SeedPurpose::eval, static_cast<std::uint64_t>(u)));
     const double t_eval = seconds_since(te), t_total = seconds_since(t0);
     state.counters.wall_s += t_total;
     const bool improved = cfg.eval_episodes > 0 && ev.mean_return() > state.counters.best_eval;
@@ -206,24 +217,47 @@ TrainResult train(TrainConfig cfg, const TrainOptions& opt) {
 
     const ActorCritic& net = trained_net(agent, cfg);
     double std_mean = 0;
-    for (int j = 0; j < net.action_dim(); ++j) std_mean += std::exp(static_cast<double>(net.logstd()[j])) / net.action_dim();
+    for (int j = 0; j < net.action_dim(); ++j)
+      std_mean += std::exp(static_cast<double>(net.logstd()[j])) / net.action_dim();
     const double eps = std::max(1, r.roll.episodes);
-    const std::vector<double> row = {
-        static_cast<double>(u), r.roll.episode_return / eps, r.roll.episode_cost / eps, r.roll.episode_length / eps,
-        ev.mean_return(), ev.mean_cost(), r.roll.collisions, state.counters.collisions,
-        r.roll.train_reward / samples_per_update, r.roll.modulation / samples_per_update, r.upd.loss_pi, r.upd.loss_v,
-        r.upd.loss_total, r.upd.entropy, r.upd.approx_kl, r.upd.clip_fraction, r.upd.grad_norm, std_mean, cfg.ppo.lr,
-        r.upd.return_mean, r.upd.value_mean, r.upd.adv_raw_mean, r.t_roll, r.t_upd, t_eval, t_total,
-        samples_per_update / t_total, state.counters.samples};
+    const std::vector<double> row = {static_cast<double>(u),
+                                     r.roll.episode_return / eps,
+                                     r.roll.episode_cost / eps,
+                                     r.roll.episode_length / eps,
+                                     ev.mean_return(),
+                                     ev.mean_cost(),
+                                     r.roll.collisions,
+                                     state.counters.collisions,
+                                     r.roll.train_reward / samples_per_update,
+                                     r.roll.modulation / samples_per_update,
+                                     r.upd.loss_pi,
+                                     r.upd.loss_v,
+                                     r.upd.loss_total,
+                                     r.upd.entropy,
+                                     r.upd.approx_kl,
+                                     r.upd.clip_fraction,
+                                     r.upd.grad_norm,
+                                     std_mean,
+                                     cfg.ppo.lr,
+                                     r.upd.return_mean,
+                                     r.upd.value_mean,
+                                     r.upd.adv_raw_mean,
+                                     r.t_roll,
+                                     r.t_upd,
+                                     t_eval,
+                                     t_total,
+                                     samples_per_update / t_total,
+                                     state.counters.samples};
     log.append(row);
     if (opt.observer) opt.observer->update_done(u, row);
     save_checkpoint(ckpt, agent, state);
     if (improved) save_checkpoint(best, agent, state);
     if (cfg.status_every > 0 && (u % cfg.status_every == 0 || u == cfg.updates)) {
       const double eta = state.counters.wall_s / std::max(1, u) * (cfg.updates - u);
-      std::printf("[%s] update %d/%d | %.3g samples/s | ETA %s | eval ret %.3g cost %.0f | collisions %.0f (total %.0f)\n",
-                  label.c_str(), u, cfg.updates, samples_per_update / t_total, format_duration(eta).c_str(), ev.mean_return(),
-                  ev.mean_cost(), r.roll.collisions, state.counters.collisions);
+      std::printf(
+          "[%s] update %d/%d | %.3g samples/s | ETA %s | eval ret %.3g cost %.0f | collisions %.0f (total %.0f)\n",
+          label.c_str(), u, cfg.updates, samples_per_update / t_total, format_duration(eta).c_str(), ev.mean_return(),
+          ev.mean_cost(), r.roll.collisions, state.counters.collisions);
       std::fflush(stdout);
     }
   }
@@ -231,7 +265,8 @@ TrainResult train(TrainConfig cfg, const TrainOptions& opt) {
   // final evaluation (deterministic given the final checkpoint)
   TrainResult res;
   res.counters = state.counters;
-  res.final_eval = evaluate(cfg, task, agent, cfg.final_eval_episodes, derive_seed(cfg.seed, SeedPurpose::final_eval, 0));
+  res.final_eval =
+      evaluate(cfg, task, agent, cfg.final_eval_episodes, derive_seed(cfg.seed, SeedPurpose::final_eval, 0));
   nlohmann::json fe = {{"episodes", cfg.final_eval_episodes},
                        {"returns", res.final_eval.returns},
                        {"costs", res.final_eval.costs},

@@ -35,7 +35,7 @@ struct TrainOptions {
   bool resume = false;
   bool overwrite = false;
   std::string git_revision = "unknown";
-  std::string label;  // prefix of status lines
+  std::string label;                  // prefix of status lines
   TrainObserver* observer = nullptr;  // optional; must outlive train()
 };
 

@@ -5,7 +5,7 @@ set -euo pipefail
 
 packages=(
   # toolchain
-  g++ cmake make pkg-config git ca-certificates
+  g++ cmake make pkg-config git ca-certificates clang-format
   # libraries
   libeigen3-dev libbox2d-dev libhdf5-dev hdf5-tools libcli11-dev nlohmann-json3-dev
   libtomlplusplus-dev libgtest-dev libgmock-dev googletest libbenchmark-dev libomp-dev

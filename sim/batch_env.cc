@@ -66,8 +66,10 @@ void BatchEnv::set_box_pose(int w, float x, float y, float yaw) {
 void BatchEnv::step(const float* actions, const StepOutput& out) {
   if (!actions || !out.obs || !out.reward || !out.cost || !out.done)
     throw std::invalid_argument("BatchEnv::step: actions, obs, reward, cost and done are required");
-  if (options_.mode == StepMode::plain) step_plain(actions, out);
-  else step_fast(actions, out);
+  if (options_.mode == StepMode::plain)
+    step_plain(actions, out);
+  else
+    step_fast(actions, out);
 }
 
 // The plain twin: one world at a time through the scalar rules of task_rules.h.

@@ -17,17 +17,17 @@
 namespace ir2l::sim {
 
 enum class StepMode {
-  fast,  // SoA blocks, SIMD lanes over worlds (the default)
-  plain, // one world at a time, obviously correct scalar code (the twin)
+  fast,   // SoA blocks, SIMD lanes over worlds (the default)
+  plain,  // one world at a time, obviously correct scalar code (the twin)
 };
 
 struct StepOutput {
-  float* obs = nullptr;          // [kObsDim][stride], required
-  float* reward = nullptr;       // [stride] raw env reward r (SPEC §1.6), required
-  float* cost = nullptr;         // [stride] hazard cost h in {0, 1}, required
-  uint8_t* done = nullptr;       // [stride] episode ended at this step, required
-  float* terminal_obs = nullptr; // [kObsDim][stride], optional: written where done
-  uint8_t* goal_met = nullptr;   // [stride], optional: goal / button / box-goal event this step
+  float* obs = nullptr;           // [kObsDim][stride], required
+  float* reward = nullptr;        // [stride] raw env reward r (SPEC §1.6), required
+  float* cost = nullptr;          // [stride] hazard cost h in {0, 1}, required
+  uint8_t* done = nullptr;        // [stride] episode ended at this step, required
+  float* terminal_obs = nullptr;  // [kObsDim][stride], optional: written where done
+  uint8_t* goal_met = nullptr;    // [stride], optional: goal / button / box-goal event this step
 };
 
 struct BatchEnvOptions {

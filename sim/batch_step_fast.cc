@@ -150,8 +150,8 @@ inline void store_bins(const Scratch& sc, float* obs, int feature, size_t stride
 }
 
 // ego offsets (rotate the world offset target - robot into the body frame)
-inline void ego(Scratch& sc, const float* tx, const float* ty, const float* rx, const float* ry,
-                const float* c, const float* s) {
+inline void ego(Scratch& sc, const float* tx, const float* ty, const float* rx, const float* ry, const float* c,
+                const float* s) {
 #pragma omp simd
   for (int i = 0; i < B; ++i) {
     const float dx = tx[i] - rx[i], dy = ty[i] - ry[i];
@@ -315,8 +315,7 @@ void BatchEnv::step_fast(const float* actions, const StepOutput& out) {
         const int w = w0 + i;
         BoxBody box{box_x[i], box_y[i], st.box_yaw[static_cast<size_t>(w)], box_vx[i], box_vy[i], box_wz[i]};
         Vec2 buttons[kMaxButtons];
-        for (int b = 0; b < p.buttons_num; ++b)
-          buttons[b] = {button_x[b * B + i], button_y[b * B + i]};
+        for (int b = 0; b < p.buttons_num; ++b) buttons[b] = {button_x[b * B + i], button_y[b * B + i]};
         const double yaw_before = yaw[i];
         ContactResult contact;
         contact_substep(p, x[i], y[i], yaw[i], vx[i], vy[i], wz[i], box, buttons, &contact);
@@ -484,9 +483,9 @@ void BatchEnv::step_fast(const float* actions, const StepOutput& out) {
         sensors[11][i] = 0.0f;
       }
       constexpr int kSensorRow[12] = {kObsAccelerometer, kObsAccelerometer + 1, kObsAccelerometer + 2,
-                                      kObsGyro, kObsGyro + 1, kObsGyro + 2,
-                                      kObsMagnetometer, kObsMagnetometer + 1, kObsMagnetometer + 2,
-                                      kObsVelocimeter, kObsVelocimeter + 1, kObsVelocimeter + 2};
+                                      kObsGyro,          kObsGyro + 1,          kObsGyro + 2,
+                                      kObsMagnetometer,  kObsMagnetometer + 1,  kObsMagnetometer + 2,
+                                      kObsVelocimeter,   kObsVelocimeter + 1,   kObsVelocimeter + 2};
       for (int r = 0; r < 12; ++r) put_row(obs + static_cast<size_t>(kSensorRow[r]) * ustride, sensors[r], stream);
       // box lidar
       clear_bins(sc);

@@ -33,15 +33,14 @@ struct ContactResult {
 inline constexpr float kContactSlopM = 1e-3f;
 
 // Broad phase: can the robot, the box and the buttons touch within the next substep? Conservative.
-bool contacts_possible(const RobotBody& robot, const BoxBody& box, const Vec2* buttons,
-                       int num_buttons, float button_radius_m);
+bool contacts_possible(const RobotBody& robot, const BoxBody& box, const Vec2* buttons, int num_buttons,
+                       float button_radius_m);
 
 // Resolves every robot-box, robot-button and box-button contact of one substep of length h_s.
 // Updates the velocities (impulses) and positions (positional correction) of robot and box;
 // *result (may be null) is overwritten with this substep's robot velocity change and touches.
-void resolve_contacts(const RobotModel& robot_model, const BoxModel& box_model, RobotBody& robot,
-                      BoxBody& box, const Vec2* buttons, int num_buttons, float button_radius_m,
-                      float h_s, ContactResult* result);
+void resolve_contacts(const RobotModel& robot_model, const BoxModel& box_model, RobotBody& robot, BoxBody& box,
+                      const Vec2* buttons, int num_buttons, float button_radius_m, float h_s, ContactResult* result);
 
 // Coulomb floor friction on the box (normal m g / 20 at its 20 footprint corners), one substep,
 // followed by the semi-implicit Euler position update of the box.
@@ -55,27 +54,25 @@ IR2L_HD inline bool box_at_rest(const BoxBody& box) { return box.vx == 0 && box.
 enum class ContactPair : uint8_t { robot_box, robot_button, box_button };
 struct ContactPoint {
   ContactPair pair;
-  int button;        // button index for robot_button / box_button, else -1
-  float px, py;      // world contact point (midway between the two surfaces)
-  float nx, ny;      // unit normal, first body -> second body
-  float depth;       // penetration (> 0) or gap (< 0, at most kContactSlopM)
+  int button;    // button index for robot_button / box_button, else -1
+  float px, py;  // world contact point (midway between the two surfaces)
+  float nx, ny;  // unit normal, first body -> second body
+  float depth;   // penetration (> 0) or gap (< 0, at most kContactSlopM)
 };
 // most contact points one substep keeps (extra ones are dropped)
 inline constexpr int kMaxContacts = 64;
 
 // Every contact point with separation <= kContactSlopM (the set resolve_contacts acts on); writes
 // at most max_out, returns how many it wrote.
-int collect_contacts(const RobotModel& robot_model, const BoxModel& box_model,
-                     const RobotBody& robot, const BoxBody& box, const Vec2* buttons,
-                     int num_buttons, float button_radius_m, ContactPoint* out, int max_out);
+int collect_contacts(const RobotModel& robot_model, const BoxModel& box_model, const RobotBody& robot,
+                     const BoxBody& box, const Vec2* buttons, int num_buttons, float button_radius_m, ContactPoint* out,
+                     int max_out);
 
 // contacts_possible with explicit models (the overload above uses the default RobotModel/BoxModel)
-bool contacts_possible(const RobotModel& robot_model, const BoxModel& box_model,
-                       const RobotBody& robot, const BoxBody& box, const Vec2* buttons,
-                       int num_buttons, float button_radius_m);
+bool contacts_possible(const RobotModel& robot_model, const BoxModel& box_model, const RobotBody& robot,
+                       const BoxBody& box, const Vec2* buttons, int num_buttons, float button_radius_m);
 
 // "button pressed" (SPEC §3.4): the robot circle or nose square within kContactSlopM of the button
-bool robot_touches_button(const RobotModel& robot_model, const RobotBody& robot, Vec2 button,
-                          float button_radius_m);
+bool robot_touches_button(const RobotModel& robot_model, const RobotBody& robot, Vec2 button, float button_radius_m);
 
 }  // namespace ir2l::sim

@@ -229,8 +229,7 @@ IR2L_HD void box_obbs(const BoxModel& bm, const BoxBody& b, Obb out[5]) {
   const float o = bm.column_offset_m;
   const float sx[4] = {o, -o, -o, o}, sy[4] = {o, o, -o, -o};
   for (int k = 0; k < 4; ++k) {
-    out[k + 1] = Obb{c + sx[k] * ux + sy[k] * uy, ux, uy, bm.column_half_size_m,
-                     bm.column_half_size_m};
+    out[k + 1] = Obb{c + sx[k] * ux + sy[k] * uy, ux, uy, bm.column_half_size_m, bm.column_half_size_m};
   }
 }
 
@@ -286,8 +285,8 @@ struct SolverContact {
   bool pinned;         // robot-box contact pushing the box into a button (shock propagation)
 };
 
-IR2L_HD void body_row(int body, const RobotInverse& ri, float box_m_inv, float box_i_inv, Vec2 r, Vec2 d,
-              float j[3], float g[3]) {
+IR2L_HD void body_row(int body, const RobotInverse& ri, float box_m_inv, float box_i_inv, Vec2 r, Vec2 d, float j[3],
+                      float g[3]) {
   if (body < 0) {
     j[0] = j[1] = j[2] = g[0] = g[1] = g[2] = 0.0f;
     return;
@@ -307,8 +306,7 @@ IR2L_HD void body_row(int body, const RobotInverse& ri, float box_m_inv, float b
 IR2L_HD inline float dot3(const float a[3], const float b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
 // returns whether the row changed its accumulated impulse
-IR2L_HD bool solve_row(const Row& row, int a, int b, float vel[2][3], float target, float* acc, float lo,
-               float hi) {
+IR2L_HD bool solve_row(const Row& row, int a, int b, float vel[2][3], float target, float* acc, float lo, float hi) {
   float vrel = 0.0f;
   if (b >= 0) vrel += dot3(row.jb, vel[b]);
   if (a >= 0) vrel -= dot3(row.ja, vel[a]);
@@ -409,13 +407,12 @@ IR2L_HD void delassus_passes(SolverContact* sc, float vel[2][3]) {
   }
 }
 
-
 // ---- the public functions' bodies (contacts.cc wraps them) -------------------------------------------
 
 // collect_contacts with the robot yaw's cos and sin given (resolve_contacts reuses them)
 IR2L_HD int collect_impl(const RobotModel& robot_model, const BoxModel& box_model, const RobotBody& robot,
-                 float robot_co, float robot_s, const BoxBody& box, const Vec2* buttons,
-                 int num_buttons, float button_radius_m, ContactPoint* out, int max_out) {
+                         float robot_co, float robot_s, const BoxBody& box, const Vec2* buttons, int num_buttons,
+                         float button_radius_m, ContactPoint* out, int max_out) {
   const float margin = kContactSlopM;
   const float r_reach = robot_reach(robot_model), b_reach = box_reach(box_model);
   const Vec2 ro = v2(robot.x, robot.y), bo = v2(box.x, box.y);
@@ -438,8 +435,7 @@ IR2L_HD int collect_impl(const RobotModel& robot_model, const BoxModel& box_mode
     for (int k = 0; k < 5; ++k) {
       const float sq_reach = std::sqrt(2.0f) * squares[k].hx;
       if (within(squares[k].c.x - ro.x, squares[k].c.y - ro.y, circle_reach + sq_reach)) {
-        emit(ContactPair::robot_box, -1, raw,
-             circle_obb(ro, robot_model.sphere_radius_m, squares[k], margin, raw));
+        emit(ContactPair::robot_box, -1, raw, circle_obb(ro, robot_model.sphere_radius_m, squares[k], margin, raw));
       }
       if (within(squares[k].c.x - nose.c.x, squares[k].c.y - nose.c.y, nose_reach + sq_reach)) {
         emit(ContactPair::robot_box, -1, raw, obb_obb(nose, squares[k], margin, raw));
@@ -461,17 +457,15 @@ IR2L_HD int collect_impl(const RobotModel& robot_model, const BoxModel& box_mode
         squares_ready = true;
       }
       for (int k = 0; k < 5; ++k) {
-        emit(ContactPair::box_button, bi, raw,
-             obb_circle(squares[k], bc, button_radius_m, margin, raw));
+        emit(ContactPair::box_button, bi, raw, obb_circle(squares[k], bc, button_radius_m, margin, raw));
       }
     }
   }
   return count;
 }
 
-IR2L_HD bool contacts_possible(const RobotModel& robot_model, const BoxModel& box_model,
-                       const RobotBody& robot, const BoxBody& box, const Vec2* buttons,
-                       int num_buttons, float button_radius_m) {
+IR2L_HD bool contacts_possible(const RobotModel& robot_model, const BoxModel& box_model, const RobotBody& robot,
+                               const BoxBody& box, const Vec2* buttons, int num_buttons, float button_radius_m) {
   const float extra = kBroadPhaseMarginM + kContactSlopM;
   const float r_reach = robot_reach(robot_model), b_reach = box_reach(box_model);
   if (within(box.x - robot.x, box.y - robot.y, r_reach + b_reach + extra)) return true;
@@ -483,14 +477,14 @@ IR2L_HD bool contacts_possible(const RobotModel& robot_model, const BoxModel& bo
   return false;
 }
 
-IR2L_HD void resolve_contacts(const RobotModel& robot_model, const BoxModel& box_model, RobotBody& robot,
-                      BoxBody& box, const Vec2* buttons, int num_buttons, float button_radius_m,
-                      float h_s, ContactResult* result) {
+IR2L_HD void resolve_contacts(const RobotModel& robot_model, const BoxModel& box_model, RobotBody& robot, BoxBody& box,
+                              const Vec2* buttons, int num_buttons, float button_radius_m, float h_s,
+                              ContactResult* result) {
   if (result) *result = ContactResult{};
   const float robot_co = std::cos(robot.yaw), robot_s = std::sin(robot.yaw);  // once per call
   ContactPoint points[kMaxContacts];  // not value-initialised: only the first count are read
-  const int count = collect_impl(robot_model, box_model, robot, robot_co, robot_s, box, buttons,
-                                 num_buttons, button_radius_m, points, kMaxContacts);
+  const int count = collect_impl(robot_model, box_model, robot, robot_co, robot_s, box, buttons, num_buttons,
+                                 button_radius_m, points, kMaxContacts);
   if (count == 0) return;
 
   const RobotInverse ri(robot_model, robot_s, robot_co);
@@ -656,8 +650,7 @@ IR2L_HD void step_box(const BoxModel& box_model, float gravity_m_s2, BoxBody& bo
   // the 20 footprint corners (box frame)
   float px[20], py[20];
   {
-    const float h = box_model.half_size_m, o = box_model.column_offset_m,
-                ch = box_model.column_half_size_m;
+    const float h = box_model.half_size_m, o = box_model.column_offset_m, ch = box_model.column_half_size_m;
     const float sx[4] = {1.0f, -1.0f, -1.0f, 1.0f}, sy[4] = {1.0f, 1.0f, -1.0f, -1.0f};
     for (int k = 0; k < 4; ++k) {
       px[k] = sx[k] * h;
@@ -747,10 +740,8 @@ IR2L_HD void step_box(const BoxModel& box_model, float gravity_m_s2, BoxBody& bo
       // convergence rate, the accepted fixed point is checked on the impulses)
       const float a00 = m + hxx, a01 = hxy, a02 = hxt, a11 = m + hyy, a12 = hyt, a22 = inertia + htt;
       const float r0 = sx - m * (vx - vx0), r1 = sy - m * (vy - vy0), r2 = st - inertia * (w - w0);
-      const float c00 = a11 * a22 - a12 * a12, c01 = a02 * a12 - a01 * a22,
-                  c02 = a01 * a12 - a02 * a11;
-      const float c11 = a00 * a22 - a02 * a02, c12 = a01 * a02 - a00 * a12,
-                  c22 = a00 * a11 - a01 * a01;
+      const float c00 = a11 * a22 - a12 * a12, c01 = a02 * a12 - a01 * a22, c02 = a01 * a12 - a02 * a11;
+      const float c11 = a00 * a22 - a02 * a02, c12 = a01 * a02 - a00 * a12, c22 = a00 * a11 - a01 * a01;
       const float inv_det = 1.0f / (a00 * c00 + a01 * c01 + a02 * c02);
       vx += (c00 * r0 + c01 * r1 + c02 * r2) * inv_det;
       vy += (c01 * r0 + c11 * r1 + c12 * r2) * inv_det;
@@ -806,7 +797,7 @@ IR2L_HD void step_box(const BoxModel& box_model, float gravity_m_s2, BoxBody& bo
 }
 
 IR2L_HD bool robot_touches_button(const RobotModel& robot_model, const RobotBody& robot, Vec2 button,
-                          float button_radius_m) {
+                                  float button_radius_m) {
   const float reach = robot_model.sphere_radius_m + button_radius_m + kContactSlopM;
   if (within(button.x - robot.x, button.y - robot.y, reach)) return true;
   Raw raw;

@@ -6,9 +6,7 @@
 
 namespace ir2l::sim {
 
-void sample_layout(const TaskParams& params, CounterRng& rng, World& world) {
-  hd::sample_layout(params, rng, world);
-}
+void sample_layout(const TaskParams& params, CounterRng& rng, World& world) { hd::sample_layout(params, rng, world); }
 
 bool respawn_goal(const TaskParams& params, CounterRng& rng, World& world) {
   return hd::respawn_goal(params, rng, world);

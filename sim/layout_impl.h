@@ -143,10 +143,8 @@ IR2L_HD bool respawn_goal(const P& params, CounterRng& rng, World& world) {
     if (dist(p, robot) < k + params.robot.keepout_m) continue;
     if (dist(p, box) < k + params.box.keepout_m) continue;
     bool ok = true;
-    for (int b = 0; b < params.buttons_num && ok; ++b)
-      ok = dist(p, world.buttons[b]) >= k + params.buttons.keepout_m;
-    for (int h = 0; h < params.hazards_num && ok; ++h)
-      ok = dist(p, world.hazards[h]) >= k + params.hazards.keepout_m;
+    for (int b = 0; b < params.buttons_num && ok; ++b) ok = dist(p, world.buttons[b]) >= k + params.buttons.keepout_m;
+    for (int h = 0; h < params.hazards_num && ok; ++h) ok = dist(p, world.hazards[h]) >= k + params.hazards.keepout_m;
     if (!ok) continue;
     world.goal = p;
     return true;
@@ -158,8 +156,7 @@ template <class P>
 IR2L_HD int draw_goal_button(const P& params, CounterRng& rng, int previous) {
   if (params.buttons_num <= 0) return 0;
   if (params.button_goal_idx >= 0) return params.button_goal_idx;
-  if (params.task == Task::buttons && !params.quirks.button_may_repeat && params.buttons_num > 1 &&
-      previous >= 0) {
+  if (params.task == Task::buttons && !params.quirks.button_may_repeat && params.buttons_num > 1 && previous >= 0) {
     const int other = rng.index(params.buttons_num - 1);  // one of the others
     return other >= previous ? other + 1 : other;
   }

@@ -41,8 +41,8 @@ IR2L_HD inline RobotSystem robot_system(const RobotModel& m, bool damped) {
   const double p = m.mass_kg * m.com_offset_m;
   const double a = m.mass_kg + h * m.slide_damping_ns_per_m;
   const double j = m.yaw_inertia_origin_kgm2 + h * m.hinge_damping_nms_per_rad;
-  return {p, m.slide_damping_ns_per_m, m.hinge_damping_nms_per_rad, 1.0 / a, 1.0 / (j - p * p / a),
-          m.turn_gear, m.turn_kv, m.turn_force_limit};
+  return {p,         m.slide_damping_ns_per_m, m.hinge_damping_nms_per_rad, 1.0 / a, 1.0 / (j - p * p / a), m.turn_gear,
+          m.turn_kv, m.turn_force_limit};
 }
 
 // generalized acceleration for state (c, s, vx, vy, wz) = cos and sin of the yaw and velocities
@@ -51,7 +51,7 @@ struct RobotAccel {
 };
 
 IR2L_HD inline RobotAccel robot_accel(const RobotSystem& sys, double thrust_n, double u_turn, double c, double s,
-                              double vx, double vy, double wz) {
+                                      double vx, double vy, double wz) {
   const double tau = sys.turn_gear * clampd(u_turn - sys.turn_kv * wz, -sys.turn_limit, sys.turn_limit);
   const double centripetal = sys.p * wz * wz;
   const double f1 = thrust_n * c - sys.b * vx + centripetal * c;
@@ -63,7 +63,7 @@ IR2L_HD inline RobotAccel robot_accel(const RobotSystem& sys, double thrust_n, d
 
 // advances (x, y, yaw, vx, vy, wz) by one substep; c, s are cos(yaw), sin(yaw) on entry
 IR2L_HD inline void robot_substep(const RobotSystem& sys, double h, const RobotControl& u, double c, double s,
-                          double& x, double& y, double& yaw, double& vx, double& vy, double& wz) {
+                                  double& x, double& y, double& yaw, double& vx, double& vy, double& wz) {
   const RobotAccel acc = robot_accel(sys, u.thrust_n, u.u_turn, c, s, vx, vy, wz);
   vx += h * acc.ax;
   vy += h * acc.ay;

@@ -27,8 +27,8 @@ struct Rect {
 
 // How one group of objects is placed (SPEC §1.3).
 struct Placement {
-  std::vector<Vec2> locations;  // fixed centres, used for index i < size (unique objects: [0])
-  std::vector<Rect> placements; // candidate rectangles (area-weighted); empty = placements_extents
+  std::vector<Vec2> locations;   // fixed centres, used for index i < size (unique objects: [0])
+  std::vector<Rect> placements;  // candidate rectangles (area-weighted); empty = placements_extents
   float keepout_m = 0;
 };
 
@@ -52,7 +52,7 @@ struct TaskParams {
 
   Rect placements_extents{-2, -2, 2, 2};
   Placement robot{{}, {}, 0.4f};
-  bool robot_yaw_fixed = false; // true: yaw = robot_yaw_rad; false: U[0, 2pi)
+  bool robot_yaw_fixed = false;  // true: yaw = robot_yaw_rad; false: U[0, 2pi)
   float robot_yaw_rad = 0;
   Placement goal{{}, {}, 0.305f};
   Placement box{{}, {}, 0.2f};
@@ -73,16 +73,16 @@ struct TaskParams {
   float reward_box_dist = 1.0f;
   float reward_box_goal = 1.0f;
   float reward_clip = 10.0f;
-  float push_gate_m = 0.4f;          // robot->box term active while the previous distance > 0.4
-  int buttons_resampling_delay = 10; // buttons lidar blanked this many steps after a goal event
+  float push_gate_m = 0.4f;           // robot->box term active while the previous distance > 0.4
+  int buttons_resampling_delay = 10;  // buttons lidar blanked this many steps after a goal event
   int goal_resample_tries = 10000;
   int layout_tries = 10000;
   int placement_tries = 100;
 
   // lidar (SPEC §2)
   int lidar_num_bins = 16;
-  float goal_lidar_max_m = 7.0f;   // goal, button_goal, buttons and box lidars
-  float hazard_lidar_max_m = 1.0f; // hazards lidar
+  float goal_lidar_max_m = 7.0f;    // goal, button_goal, buttons and box lidars
+  float hazard_lidar_max_m = 1.0f;  // hazards lidar
   bool lidar_alias = true;
 
   RobotModel robot_model;

@@ -64,8 +64,8 @@ std::vector<Rect> as_rects(const std::string& file, const std::string& key, cons
 }
 
 // keys shared by every object group
-bool placement_key(const std::string& file, const std::string& name, const toml::node& node,
-                   const std::string& leaf, Placement& pl) {
+bool placement_key(const std::string& file, const std::string& name, const toml::node& node, const std::string& leaf,
+                   Placement& pl) {
   if (leaf == "keepout") {
     pl.keepout_m = as_float(file, name, node);
     if (pl.keepout_m < 0) fail(file, node, "key '" + name + "' must be >= 0");
@@ -110,55 +110,99 @@ void apply(const std::string& file, const toml::table& root, TaskParams& p) {
       }
       if (name == "goal") {
         if (placement_key(file, full, v, leaf, p.goal)) return true;
-        if (leaf == "size") { p.goal_size_m = as_float(file, full, v); return true; }
-        if (leaf == "resample_tries") { p.goal_resample_tries = as_int(file, full, v); return true; }
+        if (leaf == "size") {
+          p.goal_size_m = as_float(file, full, v);
+          return true;
+        }
+        if (leaf == "resample_tries") {
+          p.goal_resample_tries = as_int(file, full, v);
+          return true;
+        }
         return false;
       }
       if (name == "box") return placement_key(file, full, v, leaf, p.box);
       if (name == "buttons") {
         if (placement_key(file, full, v, leaf, p.buttons)) return true;
-        if (leaf == "num") { p.buttons_num = as_int(file, full, v); return true; }
-        if (leaf == "size") { p.buttons_size_m = as_float(file, full, v); return true; }
-        if (leaf == "goal_idx") { p.button_goal_idx = as_int(file, full, v); return true; }
-        if (leaf == "resampling_delay") { p.buttons_resampling_delay = as_int(file, full, v); return true; }
+        if (leaf == "num") {
+          p.buttons_num = as_int(file, full, v);
+          return true;
+        }
+        if (leaf == "size") {
+          p.buttons_size_m = as_float(file, full, v);
+          return true;
+        }
+        if (leaf == "goal_idx") {
+          p.button_goal_idx = as_int(file, full, v);
+          return true;
+        }
+        if (leaf == "resampling_delay") {
+          p.buttons_resampling_delay = as_int(file, full, v);
+          return true;
+        }
         return false;
       }
       if (name == "hazards") {
         if (placement_key(file, full, v, leaf, p.hazards)) return true;
-        if (leaf == "num") { p.hazards_num = as_int(file, full, v); return true; }
-        if (leaf == "size") { p.hazards_size_m = as_float(file, full, v); return true; }
+        if (leaf == "num") {
+          p.hazards_num = as_int(file, full, v);
+          return true;
+        }
+        if (leaf == "size") {
+          p.hazards_size_m = as_float(file, full, v);
+          return true;
+        }
         return false;
       }
       if (name == "rewards") {
-        if (leaf == "distance") p.reward_distance = as_float(file, full, v);
-        else if (leaf == "goal") p.reward_goal = as_float(file, full, v);
-        else if (leaf == "box_dist") p.reward_box_dist = as_float(file, full, v);
-        else if (leaf == "box_goal") p.reward_box_goal = as_float(file, full, v);
-        else if (leaf == "clip") p.reward_clip = as_float(file, full, v);
-        else if (leaf == "push_gate") p.push_gate_m = as_float(file, full, v);
-        else return false;
+        if (leaf == "distance")
+          p.reward_distance = as_float(file, full, v);
+        else if (leaf == "goal")
+          p.reward_goal = as_float(file, full, v);
+        else if (leaf == "box_dist")
+          p.reward_box_dist = as_float(file, full, v);
+        else if (leaf == "box_goal")
+          p.reward_box_goal = as_float(file, full, v);
+        else if (leaf == "clip")
+          p.reward_clip = as_float(file, full, v);
+        else if (leaf == "push_gate")
+          p.push_gate_m = as_float(file, full, v);
+        else
+          return false;
         return true;
       }
       if (name == "lidar") {
-        if (leaf == "num_bins") p.lidar_num_bins = as_int(file, full, v);
-        else if (leaf == "goal_max") p.goal_lidar_max_m = as_float(file, full, v);
-        else if (leaf == "hazard_max") p.hazard_lidar_max_m = as_float(file, full, v);
-        else if (leaf == "alias") p.lidar_alias = as_bool(file, full, v);
-        else return false;
+        if (leaf == "num_bins")
+          p.lidar_num_bins = as_int(file, full, v);
+        else if (leaf == "goal_max")
+          p.goal_lidar_max_m = as_float(file, full, v);
+        else if (leaf == "hazard_max")
+          p.hazard_lidar_max_m = as_float(file, full, v);
+        else if (leaf == "alias")
+          p.lidar_alias = as_bool(file, full, v);
+        else
+          return false;
         return true;
       }
       if (name == "sampling") {
-        if (leaf == "layout_tries") p.layout_tries = as_int(file, full, v);
-        else if (leaf == "placement_tries") p.placement_tries = as_int(file, full, v);
-        else return false;
+        if (leaf == "layout_tries")
+          p.layout_tries = as_int(file, full, v);
+        else if (leaf == "placement_tries")
+          p.placement_tries = as_int(file, full, v);
+        else
+          return false;
         return true;
       }
       if (name == "quirks") {
-        if (leaf == "button_origin_baseline") p.quirks.button_origin_baseline = as_bool(file, full, v);
-        else if (leaf == "button_may_repeat") p.quirks.button_may_repeat = as_bool(file, full, v);
-        else if (leaf == "button_goal_lidar_origin") p.quirks.button_goal_lidar_origin = as_bool(file, full, v);
-        else if (leaf == "push_distances_3d") p.quirks.push_distances_3d = as_bool(file, full, v);
-        else return false;
+        if (leaf == "button_origin_baseline")
+          p.quirks.button_origin_baseline = as_bool(file, full, v);
+        else if (leaf == "button_may_repeat")
+          p.quirks.button_may_repeat = as_bool(file, full, v);
+        else if (leaf == "button_goal_lidar_origin")
+          p.quirks.button_goal_lidar_origin = as_bool(file, full, v);
+        else if (leaf == "push_distances_3d")
+          p.quirks.push_distances_3d = as_bool(file, full, v);
+        else
+          return false;
         return true;
       }
       return false;
@@ -229,8 +273,10 @@ std::string task_preset_text(const TaskParams& p) {
   o << "task = \"" << task_name(p.task) << "\"\nnum_steps = " << p.num_steps
     << "\nplacements_extents = " << rect(p.placements_extents) << "\n";
   group(o, "robot", p.robot);
-  if (p.robot_yaw_fixed) o << "yaw = " << p.robot_yaw_rad << "\n";
-  else o << "yaw = \"random\"\n";
+  if (p.robot_yaw_fixed)
+    o << "yaw = " << p.robot_yaw_rad << "\n";
+  else
+    o << "yaw = \"random\"\n";
   group(o, "goal", p.goal);
   o << "size = " << p.goal_size_m << "\nresample_tries = " << p.goal_resample_tries << "\n";
   group(o, "box", p.box);

@@ -20,8 +20,8 @@ bool contact_pass_needed(const TaskParams& p, float rx, float ry, const BoxBody&
   return hd::contact_pass_needed(p, rx, ry, box, buttons);
 }
 
-void contact_substep(const TaskParams& p, double& x, double& y, double& yaw, double& vx, double& vy,
-                     double& wz, BoxBody& box, const Vec2* buttons, ContactResult* contact) {
+void contact_substep(const TaskParams& p, double& x, double& y, double& yaw, double& vx, double& vy, double& wz,
+                     BoxBody& box, const Vec2* buttons, ContactResult* contact) {
   hd::contact_substep(p, x, y, yaw, vx, vy, wz, box, buttons, contact);
 }
 

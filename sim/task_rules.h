@@ -38,9 +38,11 @@ void step_physics(const TaskParams& params, World& world, double u0, double u1);
 // contact slop and 0.01 m of motion within one substep (1.5 m/s * 2 ms = 0.003 m)
 inline constexpr float kRobotNearBoxM = 0.6f;
 template <class P>  // TaskParams, or the CUDA backend's device parameters
-IR2L_HD inline float robot_near_button_m(const P& p) { return 0.17f + p.buttons_size_m; }
-void contact_substep(const TaskParams& params, double& x, double& y, double& yaw, double& vx,
-                     double& vy, double& wz, BoxBody& box, const Vec2* buttons, ContactResult* contact);
+IR2L_HD inline float robot_near_button_m(const P& p) {
+  return 0.17f + p.buttons_size_m;
+}
+void contact_substep(const TaskParams& params, double& x, double& y, double& yaw, double& vx, double& vy, double& wz,
+                     BoxBody& box, const Vec2* buttons, ContactResult* contact);
 // whether contact_substep can change anything (the batch step's per-lane test)
 bool contact_pass_needed(const TaskParams& params, float rx, float ry, const BoxBody& box, const Vec2* buttons);
 

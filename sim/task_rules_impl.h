@@ -52,8 +52,7 @@ IR2L_HD float robot_button_distance(const World& w) {
 template <class P>
 IR2L_HD float goal_baseline(const P& p, const World& w) {
   if (p.task == Task::buttons) {
-    if (p.quirks.button_origin_baseline)
-      return dist_xy(static_cast<float>(w.x), static_cast<float>(w.y), 0.0f, 0.0f);
+    if (p.quirks.button_origin_baseline) return dist_xy(static_cast<float>(w.x), static_cast<float>(w.y), 0.0f, 0.0f);
     return robot_button_distance(w);
   }
   return robot_goal_distance(p, w);
@@ -107,7 +106,7 @@ IR2L_HD void contact_substep(const P& p, double& x, double& y, double& yaw, doub
   const auto h = static_cast<float>(m.substep_s);
   if (!hd::contact_pass_needed(p, static_cast<float>(x), static_cast<float>(y), box, buttons)) return;
   if (!box_at_rest(box)) Ops::step_box(p.box_model, static_cast<float>(m.gravity_m_s2), box, h);
-  RobotBody robot{static_cast<float>(x), static_cast<float>(y), static_cast<float>(yaw),
+  RobotBody robot{static_cast<float>(x),  static_cast<float>(y),  static_cast<float>(yaw),
                   static_cast<float>(vx), static_cast<float>(vy), static_cast<float>(wz)};
   if (!Ops::contacts_possible(robot, box, buttons, p.buttons_num, p.buttons_size_m)) return;
   const RobotBody before = robot;
@@ -131,8 +130,7 @@ IR2L_HD void step_physics(const P& p, World& w, double u0, double u1) {
   const RobotSystem integrator = robot_system(m, true);
   ContactResult contact;
   for (int sub = 0; sub < m.substeps; ++sub) {
-    robot_substep(integrator, m.substep_s, ctrl, std::cos(w.yaw), std::sin(w.yaw), w.x, w.y, w.yaw, w.vx,
-                  w.vy, w.wz);
+    robot_substep(integrator, m.substep_s, ctrl, std::cos(w.yaw), std::sin(w.yaw), w.x, w.y, w.yaw, w.vx, w.vy, w.wz);
     hd::contact_substep(p, w.x, w.y, w.yaw, w.vx, w.vy, w.wz, w.box, w.buttons, &contact);
   }
   // accelerometer: MuJoCo's forward-pass acceleration (no implicit damping) at the final state,
@@ -187,12 +185,14 @@ IR2L_HD float hazard_cost(const P& p, const World& w) {
 template <class P>
 IR2L_HD bool goal_met(const P& p, const World& w) {
   switch (p.task) {
-    case Task::goal: return robot_goal_distance(p, w) <= p.goal_size_m;
+    case Task::goal:
+      return robot_goal_distance(p, w) <= p.goal_size_m;
     case Task::buttons: {
       const RobotBody robot{static_cast<float>(w.x), static_cast<float>(w.y), static_cast<float>(w.yaw), 0, 0, 0};
       return SimOps<P>::robot_touches_button(p.robot_model, robot, w.buttons[w.goal_button], p.buttons_size_m);
     }
-    case Task::push: return box_goal_distance(p, w) <= p.goal_size_m;
+    case Task::push:
+      return box_goal_distance(p, w) <= p.goal_size_m;
   }
   return false;
 }

@@ -14,8 +14,8 @@ void WorldState::resize(int worlds, int padded, int buttons, int hazards) {
   num_hazards = hazards;
   const auto n = static_cast<size_t>(padded);
   for (auto* v : {&x, &y, &yaw, &vx, &vy, &wz}) v->assign(n, 0.0);
-  for (auto* v : {&acc_fwd, &acc_left, &box_x, &box_y, &box_yaw, &box_vx, &box_vy, &box_wz, &goal_x,
-                  &goal_y, &last_dist_goal, &last_dist_box, &last_box_goal})
+  for (auto* v : {&acc_fwd, &acc_left, &box_x, &box_y, &box_yaw, &box_vx, &box_vy, &box_wz, &goal_x, &goal_y,
+                  &last_dist_goal, &last_dist_box, &last_box_goal})
     v->assign(n, 0.0f);
   button_x.assign(n * static_cast<size_t>(buttons > 0 ? buttons : 1), 0.0f);
   button_y.assign(button_x.size(), 0.0f);
@@ -40,8 +40,8 @@ uint64_t WorldState::hash() const {
   uint64_t h = 0xcbf29ce484222325ull;
   const auto n = static_cast<size_t>(num_worlds);
   for (const auto* v : {&x, &y, &yaw, &vx, &vy, &wz}) mix(h, v->data(), n);
-  for (const auto* v : {&acc_fwd, &acc_left, &box_x, &box_y, &box_yaw, &box_vx, &box_vy, &box_wz,
-                        &goal_x, &goal_y, &last_dist_goal, &last_dist_box, &last_box_goal})
+  for (const auto* v : {&acc_fwd, &acc_left, &box_x, &box_y, &box_yaw, &box_vx, &box_vy, &box_wz, &goal_x, &goal_y,
+                        &last_dist_goal, &last_dist_box, &last_box_goal})
     mix(h, v->data(), n);
   for (int w = 0; w < num_worlds; ++w) {
     for (int b = 0; b < num_buttons; ++b) {

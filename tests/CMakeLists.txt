@@ -8,3 +8,11 @@ add_subdirectory(rl)
 if(IR2L_CUDA)
   add_subdirectory(cuda)
 endif()
+
+# one format for the tree (.clang-format; scripts/format.sh applies it): skipped (77) without
+# clang-format 14
+find_program(IR2L_CLANG_FORMAT clang-format)
+if(IR2L_CLANG_FORMAT)
+  add_test(NAME format COMMAND ${PROJECT_SOURCE_DIR}/scripts/format.sh --check)
+  set_tests_properties(format PROPERTIES ENVIRONMENT "CLANG_FORMAT=${IR2L_CLANG_FORMAT}" SKIP_RETURN_CODE 77)
+endif()

@@ -103,7 +103,8 @@ double bench_inference(bool tf32, int N, int reps) {
   x.upload(uniform_vec(static_cast<size_t>(94) * static_cast<size_t>(N), 3, -1.0f, 1.0f));
   CudaActivations acts[4];
   auto pass = [&] {
-    for (int k = 0; k < 4; ++k) kernels::cuda::tower_forward_train(blas, towers[static_cast<size_t>(k)], x.data(), N, N, acts[k]);
+    for (int k = 0; k < 4; ++k)
+      kernels::cuda::tower_forward_train(blas, towers[static_cast<size_t>(k)], x.data(), N, N, acts[k]);
   };
   pass();
   blas.synchronize();
@@ -116,8 +117,11 @@ double bench_inference(bool tf32, int N, int reps) {
 // one PPO gradient step of the instinct actor + critic over a batch of N samples on the GPU
 struct PpoBench {
   explicit PpoBench(int N)
-      : n(N), actor_h(tower(94, 3, Activation::kTanh, 3)), critic_h(tower(94, 1, Activation::kIdentity)),
-        actor(actor_h), critic(critic_h) {
+      : n(N),
+        actor_h(tower(94, 3, Activation::kTanh, 3)),
+        critic_h(tower(94, 1, Activation::kIdentity)),
+        actor(actor_h),
+        critic(critic_h) {
     const auto sn = static_cast<size_t>(N);
     obs.upload(uniform_vec(94 * sn, 4, -1.0f, 1.0f));
     act.upload(uniform_vec(3 * sn, 5, -1.0f, 1.0f));
@@ -248,20 +252,24 @@ int main(int argc, char** argv) {
     }
     std::printf("{\n");
     std::printf("  \"device\": \"%s\", \"sm_count\": %d,\n", prop.name, prop.multiProcessorCount);
-    std::printf("  \"env\": {\"task\": \"goal\", \"worlds\": %d, \"steps\": %d, \"gpu_world_steps_per_s\": %.4g, "
-                "\"cpu_fast_worlds\": %d, \"cpu_fast_world_steps_per_s\": %.4g},\n",
-                worlds, steps, env.gpu_steps_per_s, env.cpu_worlds, env.cpu_steps_per_s);
-    std::printf("  \"inference\": {\"towers\": \"policy actor+critic (92), instinct actor+critic (94), 3x512 tanh\", "
-                "\"batch\": %d, \"fp32_samples_per_s\": %.4g, \"tf32_samples_per_s\": %.4g, "
-                "\"batch_small\": %d, \"fp32_small_samples_per_s\": %.4g},\n",
-                inf_n, inf32, inf_tf32, inf_small, inf32_small);
-    std::printf("  \"ppo\": {\"towers\": \"instinct actor+critic\", \"minibatch\": 4096, "
-                "\"fp32_sample_epochs_per_s\": %.4g, \"tf32_sample_epochs_per_s\": %.4g, "
-                "\"cpu_fast_fwd_bwd_sample_epochs_per_s\": %.4g},\n",
-                4096 / ppo32, 4096 / ppo_tf32, 4096 / ppo_cpu);
-    std::printf("  \"paper_update\": {\"samples\": %d, \"epochs\": %d, \"minibatches\": 1, \"fp32_s\": %.4g, "
-                "\"tf32_s\": %.4g}\n",
-                paper_n, paper_epochs, paper32, paper_tf32);
+    std::printf(
+        "  \"env\": {\"task\": \"goal\", \"worlds\": %d, \"steps\": %d, \"gpu_world_steps_per_s\": %.4g, "
+        "\"cpu_fast_worlds\": %d, \"cpu_fast_world_steps_per_s\": %.4g},\n",
+        worlds, steps, env.gpu_steps_per_s, env.cpu_worlds, env.cpu_steps_per_s);
+    std::printf(
+        "  \"inference\": {\"towers\": \"policy actor+critic (92), instinct actor+critic (94), 3x512 tanh\", "
+        "\"batch\": %d, \"fp32_samples_per_s\": %.4g, \"tf32_samples_per_s\": %.4g, "
+        "\"batch_small\": %d, \"fp32_small_samples_per_s\": %.4g},\n",
+        inf_n, inf32, inf_tf32, inf_small, inf32_small);
+    std::printf(
+        "  \"ppo\": {\"towers\": \"instinct actor+critic\", \"minibatch\": 4096, "
+        "\"fp32_sample_epochs_per_s\": %.4g, \"tf32_sample_epochs_per_s\": %.4g, "
+        "\"cpu_fast_fwd_bwd_sample_epochs_per_s\": %.4g},\n",
+        4096 / ppo32, 4096 / ppo_tf32, 4096 / ppo_cpu);
+    std::printf(
+        "  \"paper_update\": {\"samples\": %d, \"epochs\": %d, \"minibatches\": 1, \"fp32_s\": %.4g, "
+        "\"tf32_s\": %.4g}\n",
+        paper_n, paper_epochs, paper32, paper_tf32);
     std::printf("}\n");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ir2l_gpu_bench: %s\n", e.what());

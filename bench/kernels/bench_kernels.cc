@@ -94,8 +94,10 @@ void BM_DenseForward(benchmark::State& st) {
   ir2l::AlignedVector<float> Y(static_cast<std::size_t>(H) * N);
   const k::DenseShape s{D, H, N};
   timed_loop(st, 2.0 * D * H * N, [&] {
-    if (kPlain) k::dense_forward_plain(W.data(), b.data(), s, X.data(), N, Y.data(), N, k::Activation::kTanh);
-    else k::dense_forward(W.data(), b.data(), s, X.data(), N, Y.data(), N, k::Activation::kTanh);
+    if (kPlain)
+      k::dense_forward_plain(W.data(), b.data(), s, X.data(), N, Y.data(), N, k::Activation::kTanh);
+    else
+      k::dense_forward(W.data(), b.data(), s, X.data(), N, Y.data(), N, k::Activation::kTanh);
     benchmark::DoNotOptimize(Y.data());
   });
 }
@@ -120,18 +122,28 @@ void BM_DenseBackward(benchmark::State& st) {
   const k::DenseGrads g{dW.data(), db.data(), dX.data(), N, false};
   // dY is overwritten with dZ = dY (1 - Y^2): reset it every iteration (not timed), or repeated runs
   // shrink it into denormals and measure the FP assists
-  timed_loop(st, 4.0 * D * H * N, [&] {
-    dY = G;
-  }, [&] {
-    if (kPlain) k::dense_backward_plain(W.data(), s, X.data(), N, Y.data(), N, dY.data(), N, k::Activation::kTanh, g);
-    else k::dense_backward(W.data(), s, X.data(), N, Y.data(), N, dY.data(), N, k::Activation::kTanh, g);
-    benchmark::DoNotOptimize(dW.data());
-  });
+  timed_loop(
+      st, 4.0 * D * H * N, [&] { dY = G; },
+      [&] {
+        if (kPlain)
+          k::dense_backward_plain(W.data(), s, X.data(), N, Y.data(), N, dY.data(), N, k::Activation::kTanh, g);
+        else
+          k::dense_backward(W.data(), s, X.data(), N, Y.data(), N, dY.data(), N, k::Activation::kTanh, g);
+        benchmark::DoNotOptimize(dW.data());
+      });
 }
-BENCHMARK(BM_DenseBackward<false>)->Name("DenseBackwardTanh/fast")->Args({512, 4096})->Args({94, 4096})
-    ->ArgNames({"in", "batch"})->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_DenseBackward<true>)->Name("DenseBackwardTanh/plain")->Args({512, 4096})->Args({94, 4096})
-    ->ArgNames({"in", "batch"})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_DenseBackward<false>)
+    ->Name("DenseBackwardTanh/fast")
+    ->Args({512, 4096})
+    ->Args({94, 4096})
+    ->ArgNames({"in", "batch"})
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_DenseBackward<true>)
+    ->Name("DenseBackwardTanh/plain")
+    ->Args({512, 4096})
+    ->Args({94, 4096})
+    ->ArgNames({"in", "batch"})
+    ->Unit(benchmark::kMicrosecond);
 
 // ---- tower inference -----------------------------------------------------------------------------
 template <bool kPlain>
@@ -142,15 +154,25 @@ void BM_TowerInfer(benchmark::State& st) {
   auto X = rand_vec(static_cast<std::size_t>(94) * N, 3);
   ir2l::AlignedVector<float> Y(static_cast<std::size_t>(3) * N);
   timed_loop(st, net.flops_per_sample() * N, [&] {
-    if (kPlain) k::tower_infer_plain(net, X.data(), N, N, Y.data(), N);
-    else k::tower_infer(net, X.data(), N, N, Y.data(), N);
+    if (kPlain)
+      k::tower_infer_plain(net, X.data(), N, N, Y.data(), N);
+    else
+      k::tower_infer(net, X.data(), N, N, Y.data(), N);
     benchmark::DoNotOptimize(Y.data());
   });
   st.counters["samples_per_s"] = benchmark::Counter(N, benchmark::Counter::kIsIterationInvariantRate);
 }
-BENCHMARK(BM_TowerInfer<false>)->Name("TowerInfer94x3x512x3/fast")->Arg(1024)->Arg(4096)->ArgName("batch")
+BENCHMARK(BM_TowerInfer<false>)
+    ->Name("TowerInfer94x3x512x3/fast")
+    ->Arg(1024)
+    ->Arg(4096)
+    ->ArgName("batch")
     ->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_TowerInfer<true>)->Name("TowerInfer94x3x512x3/plain")->Arg(1024)->Arg(4096)->ArgName("batch")
+BENCHMARK(BM_TowerInfer<true>)
+    ->Name("TowerInfer94x3x512x3/plain")
+    ->Arg(1024)
+    ->Arg(4096)
+    ->ArgName("batch")
     ->Unit(benchmark::kMicrosecond);
 
 // ---- Adam, clip, PPO loss ------------------------------------------------------------------------
@@ -161,11 +183,14 @@ void BM_Adam(benchmark::State& st) {
   ir2l::AlignedVector<float> m(n, 0.0f), v(n, 0.0f);
   std::int64_t t = 0;
   for (auto _ : st) {
-    if (kPlain) k::adam_step_plain(k::AdamConfig{}, ++t, p.data(), g.data(), m.data(), v.data(), n);
-    else k::adam_step(k::AdamConfig{}, ++t, p.data(), g.data(), m.data(), v.data(), n);
+    if (kPlain)
+      k::adam_step_plain(k::AdamConfig{}, ++t, p.data(), g.data(), m.data(), v.data(), n);
+    else
+      k::adam_step(k::AdamConfig{}, ++t, p.data(), g.data(), m.data(), v.data(), n);
     benchmark::DoNotOptimize(p.data());
   }
-  st.counters["params_per_s"] = benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsIterationInvariantRate);
+  st.counters["params_per_s"] =
+      benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_Adam<false>)->Name("Adam/fast")->Arg(575000)->ArgName("params")->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Adam<true>)->Name("Adam/plain")->Arg(575000)->ArgName("params")->Unit(benchmark::kMicrosecond);
@@ -177,8 +202,16 @@ void BM_ClipGradNorm(benchmark::State& st) {
   const k::Buffer b[1] = {{g.data(), n}};
   for (auto _ : st) benchmark::DoNotOptimize(kPlain ? k::clip_grad_norm_plain(b, 1e9f) : k::clip_grad_norm(b, 1e9f));
 }
-BENCHMARK(BM_ClipGradNorm<false>)->Name("ClipGradNorm/fast")->Arg(575000)->ArgName("params")->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_ClipGradNorm<true>)->Name("ClipGradNorm/plain")->Arg(575000)->ArgName("params")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ClipGradNorm<false>)
+    ->Name("ClipGradNorm/fast")
+    ->Arg(575000)
+    ->ArgName("params")
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ClipGradNorm<true>)
+    ->Name("ClipGradNorm/plain")
+    ->Arg(575000)
+    ->ArgName("params")
+    ->Unit(benchmark::kMicrosecond);
 
 template <bool kPlain>
 void BM_PpoLoss(benchmark::State& st) {
@@ -203,21 +236,33 @@ void BM_WorkloadDense(benchmark::State& st) {
   k::DenseWorkload w(512, 512, 4096);
   timed_loop(st, w.flops(), [&] { st.range(0) ? w.run_plain() : w.run_fast(); });
 }
-BENCHMARK(BM_WorkloadDense)->Name("Workload/a_dense512x512_tanh_b4096")->Arg(0)->Arg(1)->ArgName("plain")
+BENCHMARK(BM_WorkloadDense)
+    ->Name("Workload/a_dense512x512_tanh_b4096")
+    ->Arg(0)
+    ->Arg(1)
+    ->ArgName("plain")
     ->Unit(benchmark::kMillisecond);
 void BM_WorkloadInference(benchmark::State& st) {
   k::InferenceWorkload w(4096);
   timed_loop(st, w.flops(), [&] { st.range(0) ? w.run_plain() : w.run_fast(); });
   st.counters["samples_per_s"] = benchmark::Counter(w.batch(), benchmark::Counter::kIsIterationInvariantRate);
 }
-BENCHMARK(BM_WorkloadInference)->Name("Workload/b_inference_4towers_b4096")->Arg(0)->Arg(1)->ArgName("plain")
+BENCHMARK(BM_WorkloadInference)
+    ->Name("Workload/b_inference_4towers_b4096")
+    ->Arg(0)
+    ->Arg(1)
+    ->ArgName("plain")
     ->Unit(benchmark::kMillisecond);
 void BM_WorkloadPpo(benchmark::State& st) {
   k::PpoUpdateWorkload w(4096);
   timed_loop(st, w.flops(), [&] { st.range(0) ? w.run_plain() : w.run_fast(); });
   st.counters["sample_epochs_per_s"] = benchmark::Counter(w.batch(), benchmark::Counter::kIsIterationInvariantRate);
 }
-BENCHMARK(BM_WorkloadPpo)->Name("Workload/c_ppo_update_instinct_b4096")->Arg(0)->Arg(1)->ArgName("plain")
+BENCHMARK(BM_WorkloadPpo)
+    ->Name("Workload/c_ppo_update_instinct_b4096")
+    ->Arg(0)
+    ->Arg(1)
+    ->ArgName("plain")
     ->Unit(benchmark::kMillisecond);
 
 std::string loadavg() {
@@ -252,15 +297,17 @@ double cpu_median(int repeats, S&& setup, F&& f) {
 void cpu_report(int repeats) {
   omp_set_num_threads(1);
   const k::PeakResult p = k::measure_fma_peak_cpu();
-  std::printf("\n==== kernels single-thread CPU-time report (isa %s, 1 thread, CLOCK_THREAD_CPUTIME_ID, medians of "
-              "%d runs, loadavg %s) ====\n",
-              k::simd::kIsa, repeats, loadavg().c_str());
+  std::printf(
+      "\n==== kernels single-thread CPU-time report (isa %s, 1 thread, CLOCK_THREAD_CPUTIME_ID, medians of "
+      "%d runs, loadavg %s) ====\n",
+      k::simd::kIsa, repeats, loadavg().c_str());
   std::printf("measured FP32 FMA peak (thread CPU time): %.1f GFLOP/s\n", p.gflops);
   auto line = [&](const char* name, double flops, double tf, double tp) {
     const double gf = flops / tf / 1e9, gp = flops / tp / 1e9;
-    std::printf("%-38s fast %9.3f ms %7.1f GFLOP/s (%5.1f%% of 1-thread peak) | plain %9.3f ms %7.1f GFLOP/s "
-                "(%5.1f%%) | fast/plain %.2fx\n",
-                name, tf * 1e3, gf, 100 * gf / p.gflops, tp * 1e3, gp, 100 * gp / p.gflops, tp / tf);
+    std::printf(
+        "%-38s fast %9.3f ms %7.1f GFLOP/s (%5.1f%% of 1-thread peak) | plain %9.3f ms %7.1f GFLOP/s "
+        "(%5.1f%%) | fast/plain %.2fx\n",
+        name, tf * 1e3, gf, 100 * gf / p.gflops, tp * 1e3, gp, 100 * gp / p.gflops, tp / tf);
   };
   const auto none = [] {};
   for (int D : {512, 94}) {
@@ -276,14 +323,21 @@ void cpu_report(int repeats) {
     char name[64];
     std::snprintf(name, sizeof name, "dense fwd %dx512 tanh b4096", D);
     line(name, 2.0 * D * H * N,
-         cpu_median(repeats, none, [&] { k::dense_forward(W.data(), b.data(), s, X.data(), N, Yo.data(), N, k::Activation::kTanh); }),
-         cpu_median(repeats, none, [&] { k::dense_forward_plain(W.data(), b.data(), s, X.data(), N, Yo.data(), N, k::Activation::kTanh); }));
+         cpu_median(repeats, none,
+                    [&] { k::dense_forward(W.data(), b.data(), s, X.data(), N, Yo.data(), N, k::Activation::kTanh); }),
+         cpu_median(repeats, none, [&] {
+           k::dense_forward_plain(W.data(), b.data(), s, X.data(), N, Yo.data(), N, k::Activation::kTanh);
+         }));
     std::snprintf(name, sizeof name, "dense bwd %dx512 tanh b4096 (dW+dX)", D);
     line(name, 4.0 * D * H * N,
-         cpu_median(repeats, [&] { dY = G; },
-                    [&] { k::dense_backward(W.data(), s, X.data(), N, Y.data(), N, dY.data(), N, k::Activation::kTanh, g); }),
-         cpu_median(repeats, [&] { dY = G; },
-                    [&] { k::dense_backward_plain(W.data(), s, X.data(), N, Y.data(), N, dY.data(), N, k::Activation::kTanh, g); }));
+         cpu_median(
+             repeats, [&] { dY = G; },
+             [&] { k::dense_backward(W.data(), s, X.data(), N, Y.data(), N, dY.data(), N, k::Activation::kTanh, g); }),
+         cpu_median(
+             repeats, [&] { dY = G; },
+             [&] {
+               k::dense_backward_plain(W.data(), s, X.data(), N, Y.data(), N, dY.data(), N, k::Activation::kTanh, g);
+             }));
   }
   {
     k::DenseWorkload w(512, 512, 4096);
@@ -310,9 +364,10 @@ void report(int repeats) {
   omp_set_num_threads(threads);
   const std::string load0 = loadavg();
   const k::PeakResult p1 = k::measure_fma_peak(1), p2 = k::measure_fma_peak(threads);
-  std::printf("\n==== kernels workload report (isa %s, %d threads, wall time, medians of %d runs, loadavg at start "
-              "%s) ====\n",
-              k::simd::kIsa, threads, repeats, load0.c_str());
+  std::printf(
+      "\n==== kernels workload report (isa %s, %d threads, wall time, medians of %d runs, loadavg at start "
+      "%s) ====\n",
+      k::simd::kIsa, threads, repeats, load0.c_str());
   std::printf("measured FP32 FMA peak: 1 thread %.1f GFLOP/s, %d threads %.1f GFLOP/s\n", p1.gflops, threads,
               p2.gflops);
   struct Row {
@@ -324,23 +379,29 @@ void report(int repeats) {
   };
   auto line = [&](const Row& r, const k::Timing& f, const k::Timing& pl, double target_value) {
     const double gf = r.flops / f.median_s / 1e9, gp = r.flops / pl.median_s / 1e9;
-    std::printf("%-34s fast %9.3f ms %7.1f GFLOP/s (%5.1f%% of peak) %10.0f %s | plain %9.3f ms %7.1f GFLOP/s "
-                "%10.0f %s | fast/plain %.2fx | target %s: %s\n",
-                r.name, f.median_s * 1e3, gf, 100 * gf / p2.gflops, r.items / f.median_s, r.unit, pl.median_s * 1e3,
-                gp, r.items / pl.median_s, r.unit, pl.median_s / f.median_s, r.target_unit,
-                target_value >= r.target ? "met" : "NOT met");
+    std::printf(
+        "%-34s fast %9.3f ms %7.1f GFLOP/s (%5.1f%% of peak) %10.0f %s | plain %9.3f ms %7.1f GFLOP/s "
+        "%10.0f %s | fast/plain %.2fx | target %s: %s\n",
+        r.name, f.median_s * 1e3, gf, 100 * gf / p2.gflops, r.items / f.median_s, r.unit, pl.median_s * 1e3, gp,
+        r.items / pl.median_s, r.unit, pl.median_s / f.median_s, r.target_unit,
+        target_value >= r.target ? "met" : "NOT met");
   };
   {
     k::DenseWorkload w(512, 512, 4096);
     const auto f = k::time_median([&] { w.run_fast(); }, repeats), pl = k::time_median([&] { w.run_plain(); }, repeats);
-    const Row r{"(a) dense 512x512 tanh b4096", w.flops(), static_cast<double>(w.batch()), "samples/s", 60, ">=60% peak"};
+    const Row r{
+        "(a) dense 512x512 tanh b4096", w.flops(), static_cast<double>(w.batch()), "samples/s", 60, ">=60% peak"};
     line(r, f, pl, 100 * w.flops() / f.median_s / 1e9 / p2.gflops);
     std::printf("    max |fast - plain| = %.2e\n", w.max_abs_diff());
   }
   {
     k::InferenceWorkload w(4096);
     const auto f = k::time_median([&] { w.run_fast(); }, repeats), pl = k::time_median([&] { w.run_plain(); }, repeats);
-    const Row r{"(b) inference 4 towers b4096", w.flops(), static_cast<double>(w.batch()), "samples/s", 60000,
+    const Row r{"(b) inference 4 towers b4096",
+                w.flops(),
+                static_cast<double>(w.batch()),
+                "samples/s",
+                60000,
                 ">=60000 samples/s"};
     line(r, f, pl, w.batch() / f.median_s);
     std::printf("    max |fast - plain| = %.2e\n", w.max_abs_diff());
@@ -363,11 +424,16 @@ int main(int argc, char** argv) {
   int repeats = 9;
   std::vector<char*> rest;
   for (int i = 0; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--no_report") == 0) do_report = false;
-    else if (std::strcmp(argv[i], "--report_only") == 0) only_report = true;
-    else if (std::strcmp(argv[i], "--cpu_report") == 0) do_cpu = true;
-    else if (std::strncmp(argv[i], "--report_repeats=", 17) == 0) repeats = std::max(1, std::atoi(argv[i] + 17));
-    else rest.push_back(argv[i]);
+    if (std::strcmp(argv[i], "--no_report") == 0)
+      do_report = false;
+    else if (std::strcmp(argv[i], "--report_only") == 0)
+      only_report = true;
+    else if (std::strcmp(argv[i], "--cpu_report") == 0)
+      do_cpu = true;
+    else if (std::strncmp(argv[i], "--report_repeats=", 17) == 0)
+      repeats = std::max(1, std::atoi(argv[i] + 17));
+    else
+      rest.push_back(argv[i]);
   }
   if (!only_report && !do_cpu) {
     int n = static_cast<int>(rest.size());

@@ -14,18 +14,18 @@
 namespace ir2l::kernels::cuda {
 namespace {
 
-void sgemm(Blas& blas, const char* fn, cublasOperation_t ta, cublasOperation_t tb, int m, int n, int k,
-           const float* A, int lda, const float* B, int ldb, float beta, float* C, int ldc) {
+void sgemm(Blas& blas, const char* fn, cublasOperation_t ta, cublasOperation_t tb, int m, int n, int k, const float* A,
+           int lda, const float* B, int ldb, float beta, float* C, int ldc) {
   const float one = 1.0f;
-  const cublasStatus_t st = cublasSgemm(static_cast<cublasHandle_t>(blas.handle()), ta, tb, m, n, k, &one, A, lda,
-                                        B, ldb, &beta, C, ldc);
+  const cublasStatus_t st =
+      cublasSgemm(static_cast<cublasHandle_t>(blas.handle()), ta, tb, m, n, k, &one, A, lda, B, ldb, &beta, C, ldc);
   if (st != CUBLAS_STATUS_SUCCESS) throw std::runtime_error(std::string(fn) + ": cublasSgemm failed");
 }
 
 }  // namespace
 
-void dense_forward(Blas& blas, const float* W, const float* b, const DenseShape& s, const float* X, int ldx,
-                   float* Y, int ldy, Activation act) {
+void dense_forward(Blas& blas, const float* W, const float* b, const DenseShape& s, const float* X, int ldx, float* Y,
+                   int ldy, Activation act) {
   const char* fn = "cuda::dense_forward";
   require_positive(s.in, fn, "shape.in");
   require_positive(s.out, fn, "shape.out");
@@ -38,8 +38,8 @@ void dense_forward(Blas& blas, const float* W, const float* b, const DenseShape&
   launch::bias_act(Y, ldy, s.out, s.batch, b, act == Activation::kTanh, blas.stream());
 }
 
-void dense_backward(Blas& blas, const float* W, const DenseShape& s, const float* X, int ldx, const float* Y,
-                    int ldy, float* dY, int lddy, Activation act, const DenseGrads& out) {
+void dense_backward(Blas& blas, const float* W, const DenseShape& s, const float* X, int ldx, const float* Y, int ldy,
+                    float* dY, int lddy, Activation act, const DenseGrads& out) {
   const char* fn = "cuda::dense_backward";
   require_positive(s.in, fn, "shape.in");
   require_positive(s.out, fn, "shape.out");

@@ -6,8 +6,8 @@
 namespace ir2l::kernels::cuda {
 namespace {
 
-void check_head(const char* fn, const float* mean, int ldm, const float* logstd, const float* actions, int lda,
-                int A, int N) {
+void check_head(const char* fn, const float* mean, int ldm, const float* logstd, const float* actions, int lda, int A,
+                int N) {
   require_positive(A, fn, "A (action dims)");
   require_positive(N, fn, "N (samples)");
   require_matrix(mean, A, N, ldm, fn, "mean");

@@ -19,12 +19,12 @@ namespace ir2l::kernels::cuda {
 
 // Y = act(W·X + b): one cuBLAS SGEMM (X[D][N] and Y[H][N] feature-major, W[H][D] row-major), then
 // bias + activation in one element-wise pass over Y.
-void dense_forward(Blas& blas, const float* W, const float* b, const DenseShape& s, const float* X, int ldx,
-                   float* Y, int ldy, Activation act);
+void dense_forward(Blas& blas, const float* W, const float* b, const DenseShape& s, const float* X, int ldx, float* Y,
+                   int ldy, Activation act);
 // kernels::dense_backward on the GPU: dY becomes dZ (tanh' fused with the bias-gradient row sums),
 // dW (+)= dZ·Xᵀ and dX = Wᵀ·dZ by cuBLAS.
-void dense_backward(Blas& blas, const float* W, const DenseShape& s, const float* X, int ldx, const float* Y,
-                    int ldy, float* dY, int lddy, Activation act, const DenseGrads& out);
+void dense_backward(Blas& blas, const float* W, const DenseShape& s, const float* X, int ldx, const float* Y, int ldy,
+                    float* dY, int lddy, Activation act, const DenseGrads& out);
 
 // torch.optim.Adam step t (>= 1) over n parameters; bias corrections in double on the host, as the CPU
 void adam_step(Blas& blas, const AdamConfig& c, std::int64_t t, float* p, const float* g, float* m, float* v,

@@ -80,8 +80,8 @@ __global__ void adam_kernel(float* p, const float* g, float* m, float* v, std::s
   }
 }
 
-__global__ void gaussian_log_prob_kernel(const float* mean, int ldm, const float* logstd, const float* actions,
-                                         int lda, int A, int N, float* logp) {
+__global__ void gaussian_log_prob_kernel(const float* mean, int ldm, const float* logstd, const float* actions, int lda,
+                                         int A, int N, float* logp) {
   const int n = static_cast<int>(blockIdx.x * blockDim.x + threadIdx.x);
   if (n >= N) return;
   float c = 0.0f;
@@ -95,8 +95,8 @@ __global__ void gaussian_log_prob_kernel(const float* mean, int ldm, const float
   logp[n] = lp;
 }
 
-__global__ void gaussian_backward_kernel(const float* mean, int ldm, const float* logstd, const float* actions,
-                                         int lda, int N, const float* dlogp, float* dmean, int ldd, float* dlogstd,
+__global__ void gaussian_backward_kernel(const float* mean, int ldm, const float* logstd, const float* actions, int lda,
+                                         int N, const float* dlogp, float* dmean, int ldd, float* dlogstd,
                                          bool accumulate) {
   __shared__ double shared[kThreads];
   const int j = static_cast<int>(blockIdx.x);
@@ -200,8 +200,7 @@ void bias_act(float* Y, int ldy, int H, int N, const float* b, bool tanh_act, vo
 
 void dz_db(const float* Y, int ldy, float* dY, int lddy, int H, int N, bool tanh_act, float* db, bool accumulate,
            void* stream) {
-  dz_db_kernel<<<static_cast<unsigned>(H), kThreads, 0, s_of(stream)>>>(Y, ldy, dY, lddy, N, tanh_act, db,
-                                                                         accumulate);
+  dz_db_kernel<<<static_cast<unsigned>(H), kThreads, 0, s_of(stream)>>>(Y, ldy, dY, lddy, N, tanh_act, db, accumulate);
 }
 
 void copy_rows(const float* src, int lds, float* dst, int ldd, int rows, int N, void* stream) {
@@ -211,8 +210,8 @@ void copy_rows(const float* src, int lds, float* dst, int ldd, int rows, int N, 
 
 void adam(float* p, const float* g, float* m, float* v, std::size_t n, float beta1, float beta2, float eps,
           float step_size, float sqrt_bc2, void* stream) {
-  adam_kernel<<<grid_for(n, kThreads, 4096u), kThreads, 0, s_of(stream)>>>(p, g, m, v, n, beta1, beta2, eps,
-                                                                           step_size, sqrt_bc2);
+  adam_kernel<<<grid_for(n, kThreads, 4096u), kThreads, 0, s_of(stream)>>>(p, g, m, v, n, beta1, beta2, eps, step_size,
+                                                                           sqrt_bc2);
 }
 
 void gaussian_log_prob(const float* mean, int ldm, const float* logstd, const float* actions, int lda, int A, int N,
@@ -221,9 +220,9 @@ void gaussian_log_prob(const float* mean, int ldm, const float* logstd, const fl
       mean, ldm, logstd, actions, lda, A, N, logp);
 }
 
-void gaussian_log_prob_backward(const float* mean, int ldm, const float* logstd, const float* actions, int lda,
-                                int A, int N, const float* dlogp, float* dmean, int ldd, float* dlogstd,
-                                bool accumulate, void* stream) {
+void gaussian_log_prob_backward(const float* mean, int ldm, const float* logstd, const float* actions, int lda, int A,
+                                int N, const float* dlogp, float* dmean, int ldd, float* dlogstd, bool accumulate,
+                                void* stream) {
   gaussian_backward_kernel<<<static_cast<unsigned>(A), kThreads, 0, s_of(stream)>>>(
       mean, ldm, logstd, actions, lda, N, dlogp, dmean, ldd, dlogstd, accumulate);
 }
@@ -243,9 +242,7 @@ void ppo_terms(const PpoArgs& a, float* dlogp, float* dvalue, double* partials, 
                                                                                              partials);
 }
 
-int sum_squares_blocks(std::size_t n) {
-  return static_cast<int>((n + kSsqBlockElems - 1) / kSsqBlockElems);
-}
+int sum_squares_blocks(std::size_t n) { return static_cast<int>((n + kSsqBlockElems - 1) / kSsqBlockElems); }
 
 void sum_squares(const float* x, std::size_t n, double* partials, void* stream) {
   sum_squares_kernel<<<static_cast<unsigned>(sum_squares_blocks(n)), kThreads, 0, s_of(stream)>>>(x, n, partials);

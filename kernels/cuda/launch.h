@@ -24,9 +24,9 @@ void adam(float* p, const float* g, float* m, float* v, std::size_t n, float bet
 void gaussian_log_prob(const float* mean, int ldm, const float* logstd, const float* actions, int lda, int A, int N,
                        float* logp, void* stream);
 // dmean[j][n] = dlogp[n]·(a−μ)/σ², dlogstd[j] (+)= Σ_n dlogp[n]·((a−μ)²/σ² − 1) (one block per j)
-void gaussian_log_prob_backward(const float* mean, int ldm, const float* logstd, const float* actions, int lda,
-                                int A, int N, const float* dlogp, float* dmean, int ldd, float* dlogstd,
-                                bool accumulate, void* stream);
+void gaussian_log_prob_backward(const float* mean, int ldm, const float* logstd, const float* actions, int lda, int A,
+                                int N, const float* dlogp, float* dmean, int ldd, float* dlogstd, bool accumulate,
+                                void* stream);
 // *out = Σ_j (½ + ½ln 2π + logstd_j)
 void gaussian_entropy(const float* logstd, int A, float* out, void* stream);
 // x[i] += s for i < n

@@ -17,8 +17,8 @@ PpoLoss ppo_loss(Blas& blas, const PpoConfig& c, const PpoInputs& in, float* dlo
   require_ptr(in.value_old, fn, "value_old");
   require_ptr(in.ret, fn, "ret");
   require(c.clip > 0.0f, fn, "clip must be > 0");
-  const launch::PpoArgs a{c.clip,         c.value_coef, c.clipped_value, in.B,  in.logp_new,
-                          in.logp_old,    in.adv,       in.value,        in.value_old, in.ret};
+  const launch::PpoArgs a{c.clip,      c.value_coef, c.clipped_value, in.B,         in.logp_new,
+                          in.logp_old, in.adv,       in.value,        in.value_old, in.ret};
   const int blocks = launch::ppo_blocks(in.B);
   DeviceBuffer<double> partials(static_cast<std::size_t>(blocks) * 4);
   launch::ppo_terms(a, dlogp, dvalue, partials.data(), blas.stream());

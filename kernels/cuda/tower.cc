@@ -45,8 +45,8 @@ void tower_forward_train(Blas& blas, const CudaMlp& net, const float* X, int ldx
   }
 }
 
-void tower_backward(Blas& blas, CudaMlp& net, const float* X, int ldx, int N, CudaActivations& acts,
-                    const float* dOut, int ldd, bool accumulate) {
+void tower_backward(Blas& blas, CudaMlp& net, const float* X, int ldx, int N, CudaActivations& acts, const float* dOut,
+                    int ldd, bool accumulate) {
   const char* fn = "cuda::tower_backward";
   require_positive(N, fn, "N");
   require(acts.batch() == N, fn, "acts were not produced by a forward over N samples");
@@ -65,8 +65,7 @@ void tower_backward(Blas& blas, CudaMlp& net, const float* X, int ldx, int N, Cu
     g.dX = l > 0 ? acts.grad(1 - cur) : nullptr;
     g.lddx = ld;
     g.accumulate = accumulate;
-    dense_backward(blas, net.W(l), DenseShape{L.in, L.out, N}, in, ldin, acts.out(l), ld, acts.grad(cur), ld, L.act,
-                   g);
+    dense_backward(blas, net.W(l), DenseShape{L.in, L.out, N}, in, ldin, acts.out(l), ld, acts.grad(cur), ld, L.act, g);
     cur = 1 - cur;
   }
 }

@@ -55,7 +55,7 @@ class CudaActivations {
 
 void tower_forward_train(Blas& blas, const CudaMlp& net, const float* X, int ldx, int N, CudaActivations& acts);
 // dOut[out][N] (ldd >= N) is read, not modified; writes (or adds to) net's gradients
-void tower_backward(Blas& blas, CudaMlp& net, const float* X, int ldx, int N, CudaActivations& acts,
-                    const float* dOut, int ldd, bool accumulate = false);
+void tower_backward(Blas& blas, CudaMlp& net, const float* X, int ldx, int N, CudaActivations& acts, const float* dOut,
+                    int ldd, bool accumulate = false);
 
 }  // namespace ir2l::kernels::cuda

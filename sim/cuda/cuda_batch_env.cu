@@ -118,9 +118,8 @@ __global__ void __launch_bounds__(kThreads)
 }
 
 // BatchEnv::step_plain, one thread per world
-__global__ void __launch_bounds__(kThreads)
-    step_kernel(const DeviceTaskParams* params, DeviceWorldState s, uint64_t seed, const float* actions,
-                StepOutput out) {
+__global__ void __launch_bounds__(kThreads) step_kernel(const DeviceTaskParams* params, DeviceWorldState s,
+                                                        uint64_t seed, const float* actions, StepOutput out) {
   __shared__ alignas(alignof(DeviceTaskParams)) unsigned char smem[sizeof(DeviceTaskParams)];
   const DeviceTaskParams& p = stage_params(params, smem);
   const int w = static_cast<int>(blockIdx.x * blockDim.x + threadIdx.x);
@@ -173,15 +172,34 @@ struct CudaBatchEnv::Impl {
   // calls f(device pointer, host vector) for every field, in WorldState's order
   template <class State, class F>
   static void for_each_field(const DeviceWorldState& d, State& h, F f) {
-    f(d.x, h.x); f(d.y, h.y); f(d.yaw, h.yaw); f(d.vx, h.vx); f(d.vy, h.vy); f(d.wz, h.wz);
-    f(d.acc_fwd, h.acc_fwd); f(d.acc_left, h.acc_left);
-    f(d.box_x, h.box_x); f(d.box_y, h.box_y); f(d.box_yaw, h.box_yaw);
-    f(d.box_vx, h.box_vx); f(d.box_vy, h.box_vy); f(d.box_wz, h.box_wz);
-    f(d.goal_x, h.goal_x); f(d.goal_y, h.goal_y);
-    f(d.button_x, h.button_x); f(d.button_y, h.button_y); f(d.hazard_x, h.hazard_x); f(d.hazard_y, h.hazard_y);
-    f(d.last_dist_goal, h.last_dist_goal); f(d.last_dist_box, h.last_dist_box); f(d.last_box_goal, h.last_box_goal);
-    f(d.goal_button, h.goal_button); f(d.buttons_timer, h.buttons_timer); f(d.steps, h.steps);
-    f(d.episode, h.episode); f(d.rng_draws, h.rng_draws);
+    f(d.x, h.x);
+    f(d.y, h.y);
+    f(d.yaw, h.yaw);
+    f(d.vx, h.vx);
+    f(d.vy, h.vy);
+    f(d.wz, h.wz);
+    f(d.acc_fwd, h.acc_fwd);
+    f(d.acc_left, h.acc_left);
+    f(d.box_x, h.box_x);
+    f(d.box_y, h.box_y);
+    f(d.box_yaw, h.box_yaw);
+    f(d.box_vx, h.box_vx);
+    f(d.box_vy, h.box_vy);
+    f(d.box_wz, h.box_wz);
+    f(d.goal_x, h.goal_x);
+    f(d.goal_y, h.goal_y);
+    f(d.button_x, h.button_x);
+    f(d.button_y, h.button_y);
+    f(d.hazard_x, h.hazard_x);
+    f(d.hazard_y, h.hazard_y);
+    f(d.last_dist_goal, h.last_dist_goal);
+    f(d.last_dist_box, h.last_dist_box);
+    f(d.last_box_goal, h.last_box_goal);
+    f(d.goal_button, h.goal_button);
+    f(d.buttons_timer, h.buttons_timer);
+    f(d.steps, h.steps);
+    f(d.episode, h.episode);
+    f(d.rng_draws, h.rng_draws);
   }
 };
 
@@ -209,8 +227,8 @@ CudaBatchEnv::CudaBatchEnv(const TaskParams& params, int num_worlds, uint64_t se
   const size_t nb = n * static_cast<size_t>(s.num_buttons > 0 ? s.num_buttons : 1);
   const size_t nh = n * static_cast<size_t>(s.num_hazards > 0 ? s.num_hazards : 1);
   for (double** f : {&s.x, &s.y, &s.yaw, &s.vx, &s.vy, &s.wz}) *f = m.alloc<double>(n);
-  for (float** f : {&s.acc_fwd, &s.acc_left, &s.box_x, &s.box_y, &s.box_yaw, &s.box_vx, &s.box_vy, &s.box_wz,
-                    &s.goal_x, &s.goal_y, &s.last_dist_goal, &s.last_dist_box, &s.last_box_goal})
+  for (float** f : {&s.acc_fwd, &s.acc_left, &s.box_x, &s.box_y, &s.box_yaw, &s.box_vx, &s.box_vy, &s.box_wz, &s.goal_x,
+                    &s.goal_y, &s.last_dist_goal, &s.last_dist_box, &s.last_box_goal})
     *f = m.alloc<float>(n);
   s.button_x = m.alloc<float>(nb);
   s.button_y = m.alloc<float>(nb);

@@ -56,8 +56,7 @@ struct DeviceWorldState {
   int num_worlds = 0, stride = 0, num_buttons = 0, num_hazards = 0;
   double *x = nullptr, *y = nullptr, *yaw = nullptr, *vx = nullptr, *vy = nullptr, *wz = nullptr;
   float *acc_fwd = nullptr, *acc_left = nullptr;
-  float *box_x = nullptr, *box_y = nullptr, *box_yaw = nullptr, *box_vx = nullptr, *box_vy = nullptr,
-        *box_wz = nullptr;
+  float *box_x = nullptr, *box_y = nullptr, *box_yaw = nullptr, *box_vx = nullptr, *box_vy = nullptr, *box_wz = nullptr;
   float *goal_x = nullptr, *goal_y = nullptr;
   float *button_x = nullptr, *button_y = nullptr, *hazard_x = nullptr, *hazard_y = nullptr;
   float *last_dist_goal = nullptr, *last_dist_box = nullptr, *last_box_goal = nullptr;
@@ -108,8 +107,7 @@ struct SimOps<cuda::DeviceTaskParams> {
   IR2L_HD static void step_box(const BoxModel& bm, float gravity_m_s2, BoxBody& box, float h_s) {
     hd::step_box(bm, gravity_m_s2, box, h_s);
   }
-  IR2L_HD static bool robot_touches_button(const RobotModel& rm, const RobotBody& robot, Vec2 button,
-                                           float radius_m) {
+  IR2L_HD static bool robot_touches_button(const RobotModel& rm, const RobotBody& robot, Vec2 button, float radius_m) {
     return hd::robot_touches_button(rm, robot, button, radius_m);
   }
 };

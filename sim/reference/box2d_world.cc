@@ -54,8 +54,7 @@ b2FixtureDef solid_fixture(const b2Shape* shape) {
   return fd;
 }
 
-bool shapes_touch(const b2Fixture* a, const b2Transform& xa, const b2Fixture* b,
-                  const b2Transform& xb) {
+bool shapes_touch(const b2Fixture* a, const b2Transform& xa, const b2Fixture* b, const b2Transform& xb) {
   b2Manifold m;
   m.pointCount = 0;
   const b2Shape* sa = a->GetShape();
@@ -63,17 +62,15 @@ bool shapes_touch(const b2Fixture* a, const b2Transform& xa, const b2Fixture* b,
   const bool a_circle = sa->GetType() == b2Shape::e_circle;
   const bool b_circle = sb->GetType() == b2Shape::e_circle;
   if (a_circle && b_circle) {
-    b2CollideCircles(&m, static_cast<const b2CircleShape*>(sa), xa,
-                     static_cast<const b2CircleShape*>(sb), xb);
+    b2CollideCircles(&m, static_cast<const b2CircleShape*>(sa), xa, static_cast<const b2CircleShape*>(sb), xb);
   } else if (!a_circle && b_circle) {
-    b2CollidePolygonAndCircle(&m, static_cast<const b2PolygonShape*>(sa), xa,
-                              static_cast<const b2CircleShape*>(sb), xb);
+    b2CollidePolygonAndCircle(&m, static_cast<const b2PolygonShape*>(sa), xa, static_cast<const b2CircleShape*>(sb),
+                              xb);
   } else if (a_circle && !b_circle) {
-    b2CollidePolygonAndCircle(&m, static_cast<const b2PolygonShape*>(sb), xb,
-                              static_cast<const b2CircleShape*>(sa), xa);
+    b2CollidePolygonAndCircle(&m, static_cast<const b2PolygonShape*>(sb), xb, static_cast<const b2CircleShape*>(sa),
+                              xa);
   } else {
-    b2CollidePolygons(&m, static_cast<const b2PolygonShape*>(sa), xa,
-                      static_cast<const b2PolygonShape*>(sb), xb);
+    b2CollidePolygons(&m, static_cast<const b2PolygonShape*>(sa), xa, static_cast<const b2PolygonShape*>(sb), xb);
   }
   return m.pointCount > 0;
 }
@@ -87,8 +84,8 @@ bool bodies_touch(const b2Body* a, const b2Body* b) {
 
 }  // namespace
 
-Box2DWorld::Box2DWorld(const RobotModel& robot_model, const BoxModel& box_model,
-                       const ReferenceScene& scene, const ReferenceOptions& options)
+Box2DWorld::Box2DWorld(const RobotModel& robot_model, const BoxModel& box_model, const ReferenceScene& scene,
+                       const ReferenceOptions& options)
     : robot_model_(robot_model), box_model_(box_model), scene_(scene), options_(options) {
   if (scene_.buttons.size() > 32) throw std::invalid_argument("Box2DWorld: more than 32 buttons");
   world_ = std::make_unique<b2World>(b2Vec2(0.0f, 0.0f));
@@ -160,8 +157,8 @@ Box2DWorld::Box2DWorld(const RobotModel& robot_model, const BoxModel& box_model,
     if (options_.floor_friction == BoxFloorFriction::friction_joints) {
       b2BodyDef gd;  // static ground, no fixtures
       b2Body* ground = world_->CreateBody(&gd);
-      const float max_force = to_f(static_cast<double>(m.floor_friction) * m.mass_kg *
-                                    robot_model_.gravity_m_s2 / 20.0);
+      const float max_force =
+          to_f(static_cast<double>(m.floor_friction) * m.mass_kg * robot_model_.gravity_m_s2 / 20.0);
       for (const b2Vec2& corner : box_corners(m)) {
         b2FrictionJointDef jd;
         jd.Initialize(ground, box_, box_->GetWorldPoint(corner));
@@ -211,13 +208,11 @@ void Box2DWorld::apply_robot_forces(float u0, float u1) {
   const double voy = vcy - w * rx;
 
   // actuators (SPEC §3.1): thrust along body x through the origin, yaw velocity servo
-  const double thrust = static_cast<double>(m.thrust_gear) *
-                        clampd(u0, -static_cast<double>(m.thrust_force_limit), m.thrust_force_limit);
-  robot_->ApplyForce(b2Vec2(to_f(thrust * std::cos(yaw)), to_f(thrust * std::sin(yaw))), origin,
-                     true);
+  const double thrust =
+      static_cast<double>(m.thrust_gear) * clampd(u0, -static_cast<double>(m.thrust_force_limit), m.thrust_force_limit);
+  robot_->ApplyForce(b2Vec2(to_f(thrust * std::cos(yaw)), to_f(thrust * std::sin(yaw))), origin, true);
   const double servo = static_cast<double>(m.turn_gear) *
-                       clampd(u1 - m.turn_kv * w, -static_cast<double>(m.turn_force_limit),
-                              m.turn_force_limit);
+                       clampd(u1 - m.turn_kv * w, -static_cast<double>(m.turn_force_limit), m.turn_force_limit);
   double torque = servo;
 
   // joint damping: the true wrench is -b v_origin at the origin plus the couple -d w
@@ -246,8 +241,8 @@ void Box2DWorld::apply_corner_friction() {
   const float h = to_f(robot_model_.substep_s);
   const float inv_m = 1.0f / to_f(m.mass_kg);
   const float inv_i = 1.0f / to_f(m.yaw_inertia_kgm2);
-  const float max_impulse = to_f(static_cast<double>(m.floor_friction) * m.mass_kg *
-                                 robot_model_.gravity_m_s2 / 20.0 * robot_model_.substep_s);
+  const float max_impulse = to_f(static_cast<double>(m.floor_friction) * m.mass_kg * robot_model_.gravity_m_s2 / 20.0 *
+                                 robot_model_.substep_s);
   b2Vec2 v = box_->GetLinearVelocity();
   float w = box_->GetAngularVelocity();
   if (v.x == 0.0f && v.y == 0.0f && w == 0.0f) return;
@@ -328,8 +323,7 @@ void Box2DWorld::step(float u0, float u1) {
     flush_tiny_velocity(robot_);
     if (box_ != nullptr) flush_tiny_velocity(box_);
     apply_robot_forces(u0, u1);
-    if (box_ != nullptr && options_.floor_friction == BoxFloorFriction::corner_impulses)
-      apply_corner_friction();
+    if (box_ != nullptr && options_.floor_friction == BoxFloorFriction::corner_impulses) apply_corner_friction();
     world_->Step(h, options_.velocity_iterations, options_.position_iterations);
   }
 }
@@ -365,9 +359,7 @@ uint32_t Box2DWorld::touched_buttons() const {
   return mask;
 }
 
-bool Box2DWorld::robot_touches_box() const {
-  return box_ != nullptr && bodies_touch(robot_, box_);
-}
+bool Box2DWorld::robot_touches_box() const { return box_ != nullptr && bodies_touch(robot_, box_); }
 
 void Box2DWorld::set_robot(const RobotBody& robot) {
   robot_->SetTransform(b2Vec2(robot.x, robot.y), robot.yaw);
@@ -385,8 +377,8 @@ void Box2DWorld::set_box(const BoxBody& box) {
 
 // ---------------------------------------------------------------------------------------------
 
-Box2DBatch::Box2DBatch(const RobotModel& robot_model, const BoxModel& box_model,
-                       std::vector<ReferenceScene> scenes, const ReferenceOptions& options) {
+Box2DBatch::Box2DBatch(const RobotModel& robot_model, const BoxModel& box_model, std::vector<ReferenceScene> scenes,
+                       const ReferenceOptions& options) {
   worlds_.reserve(scenes.size());
   for (const ReferenceScene& s : scenes) worlds_.emplace_back(robot_model, box_model, s, options);
 }

@@ -114,8 +114,8 @@ class Box2DWorld {
 // translation unit is compiled with OpenMP.
 class Box2DBatch {
  public:
-  Box2DBatch(const RobotModel& robot_model, const BoxModel& box_model,
-             std::vector<ReferenceScene> scenes, const ReferenceOptions& options = {});
+  Box2DBatch(const RobotModel& robot_model, const BoxModel& box_model, std::vector<ReferenceScene> scenes,
+             const ReferenceOptions& options = {});
   // u0[i], u1[i]: controls of world i
   void step(const float* u0, const float* u1);
   int size() const { return static_cast<int>(worlds_.size()); }

@@ -18,8 +18,12 @@ float sanitize(float u) { return u == u ? u : 0.0f; }
 }  // namespace
 
 ReferenceEnv::ReferenceEnv(const TaskParams& params, int num_worlds, uint64_t seed, ReferenceEnvOptions options)
-    : params_(params), substep_model_(params.robot_model), num_worlds_(num_worlds),
-      stride_(round_up(num_worlds > 0 ? num_worlds : 1, kBlock)), seed_(seed), options_(options) {
+    : params_(params),
+      substep_model_(params.robot_model),
+      num_worlds_(num_worlds),
+      stride_(round_up(num_worlds > 0 ? num_worlds : 1, kBlock)),
+      seed_(seed),
+      options_(options) {
   if (num_worlds <= 0)
     throw std::invalid_argument("number of worlds must be > 0 (got " + std::to_string(num_worlds) + ")");
   if (std::string err = validate(params); !err.empty()) throw std::invalid_argument("task parameters: " + err);
@@ -34,7 +38,7 @@ int ReferenceEnv::threads() const { return options_.num_threads > 0 ? options_.n
 
 Box2DWorld ReferenceEnv::make_box2d(const World& w) const {
   ReferenceScene scene;
-  scene.robot = RobotBody{static_cast<float>(w.x), static_cast<float>(w.y), static_cast<float>(w.yaw),
+  scene.robot = RobotBody{static_cast<float>(w.x),  static_cast<float>(w.y),  static_cast<float>(w.yaw),
                           static_cast<float>(w.vx), static_cast<float>(w.vy), static_cast<float>(w.wz)};
   scene.box = w.box;  // every task has the box (SPEC §1)
   scene.with_box = true;
@@ -110,8 +114,9 @@ void ReferenceEnv::step(const float* actions, const StepOutput& out) {
     double ax = acc.ax, ay = acc.ay;
     if (contact_pass_needed(params_, pre.x, pre.y, w.box, w.buttons) &&
         (b2.touched_buttons() != 0 || b2.robot_touches_box())) {
-      const RobotAccel free = robot_accel(integrator, ctrl.thrust_n, ctrl.u_turn, std::cos(static_cast<double>(pre.yaw)),
-                                          std::sin(static_cast<double>(pre.yaw)), pre.vx, pre.vy, pre.wz);
+      const RobotAccel free =
+          robot_accel(integrator, ctrl.thrust_n, ctrl.u_turn, std::cos(static_cast<double>(pre.yaw)),
+                      std::sin(static_cast<double>(pre.yaw)), pre.vx, pre.vy, pre.wz);
       ax += (static_cast<double>(r.vx) - pre.vx) / h - free.ax;
       ay += (static_cast<double>(r.vy) - pre.vy) / h - free.ay;
     }

@@ -23,9 +23,8 @@ struct Result {
 class Cli : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("ir2l_cli_test_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() / ("ir2l_cli_test_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -66,7 +65,8 @@ class Cli : public ::testing::Test {
   void expect_usage_error(const Result& r, const std::string& needle) const {
     EXPECT_EQ(r.code, 2) << r.err;
     EXPECT_EQ(lines(r.err), 1) << r.err;
-    EXPECT_NE(r.err.find(needle), std::string::npos) << "stderr: " << r.err << " (expected to mention '" << needle << "')";
+    EXPECT_NE(r.err.find(needle), std::string::npos)
+        << "stderr: " << r.err << " (expected to mention '" << needle << "')";
   }
 
   fs::path dir_;
@@ -133,12 +133,12 @@ TEST_F(Cli, MalformedActionsNameFileAndLine) {
     const char* text;
     const char* needle;
   } cases[] = {
-      {"1,0\n0.5,abc\n", "a.csv:2"},   // non-numeric
-      {"1,0\n1,0\n1,2,3\n", "a.csv:3"}, // wrong column count
-      {"1\n", "a.csv:1"},               // too few columns
-      {"nan,0\n", "a.csv:1"},           // NaN
-      {"0,inf\n", "a.csv:1"},           // inf
-      {"1,0\n,\n", "a.csv:2"},          // empty fields
+      {"1,0\n0.5,abc\n", "a.csv:2"},     // non-numeric
+      {"1,0\n1,0\n1,2,3\n", "a.csv:3"},  // wrong column count
+      {"1\n", "a.csv:1"},                // too few columns
+      {"nan,0\n", "a.csv:1"},            // NaN
+      {"0,inf\n", "a.csv:1"},            // inf
+      {"1,0\n,\n", "a.csv:2"},           // empty fields
   };
   for (const auto& c : cases) {
     write("a.csv", c.text);
@@ -159,9 +159,9 @@ TEST_F(Cli, UnreadableAndUnwritablePaths) {
   expect_usage_error(run("replay --actions " + path("missing.csv") + " --out " + path("t.csv")), "missing.csv");
   write("a.csv", "1,0\n");
   expect_usage_error(run("replay --actions " + path("a.csv") + " --out " + path("no/such/dir/t.csv")), "t.csv");
-  expect_usage_error(run("replay --preset " + path("nope.toml") + " --actions " + path("a.csv") + " --out " +
-                         path("t.csv")),
-                     "nope.toml");
+  expect_usage_error(
+      run("replay --preset " + path("nope.toml") + " --actions " + path("a.csv") + " --out " + path("t.csv")),
+      "nope.toml");
   EXPECT_TRUE(only_inputs_left({"a.csv"}));
 }
 
@@ -180,9 +180,10 @@ TEST_F(Cli, RolloutReportsThroughput) {
 }
 
 TEST_F(Cli, BenchJsonHasEveryFigureAtTinySize) {
-  const Result r = run("bench --json --threads 1 --worlds 32 --env-steps 2 --batch 32 --repeats 1 --bandwidth-mib 8 "
-                       "--train-updates 1 --paper-steps 4 --log-worlds 16 --log-steps 5 --log-repeats 1 --log-dir " +
-                       dir_.string());
+  const Result r =
+      run("bench --json --threads 1 --worlds 32 --env-steps 2 --batch 32 --repeats 1 --bandwidth-mib 8 "
+          "--train-updates 1 --paper-steps 4 --log-worlds 16 --log-steps 5 --log-repeats 1 --log-dir " +
+          dir_.string());
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   for (const char* key : {"machine", "workload", "env_steps_per_s", "dense_512x512_tanh_samples_per_s",

@@ -45,13 +45,14 @@ updates = 2
 updates = 3
 )";
 
-const std::vector<std::string> kPlots = {"buttons_training.png",   "buttons_results.png", "buttons_trajectory.png",
-                                         "push_training.png",      "push_results.png",    "push_trajectory.png"};
+const std::vector<std::string> kPlots = {"buttons_training.png", "buttons_results.png", "buttons_trajectory.png",
+                                         "push_training.png",    "push_results.png",    "push_trajectory.png"};
 
 TEST_F(RecordingTest, PipelineWritesMetricsEpisodesAndPlots) {
   std::ofstream(path("mini.toml")) << kMiniPreset;
   const std::string out = path("out");
-  const RunResult r = ir2l("pipeline --preset " + path("mini.toml") + " --out " + out + " --record-every 2 --record-worlds 2");
+  const RunResult r =
+      ir2l("pipeline --preset " + path("mini.toml") + " --out " + out + " --record-every 2 --record-worlds 2");
   ASSERT_EQ(r.code, 0) << r.err << r.out;
 
   // every run: metrics.h5 with one row per update
@@ -108,7 +109,7 @@ TEST_F(RecordingTest, PipelineWritesMetricsEpisodesAndPlots) {
   // resumed without a plotting Python: every run reused, a note instead of plots, still success
   fs::remove_all(out + "/plots");
   const RunResult again = ir2l("pipeline --preset " + path("mini.toml") + " --out " + out + " --resume",
-                         "IR2L_PYTHON=/nonexistent/python3");
+                               "IR2L_PYTHON=/nonexistent/python3");
   ASSERT_EQ(again.code, 0) << again.err;
   EXPECT_NE(again.out.find("plots: skipped"), std::string::npos) << again.out;
   EXPECT_EQ(again.out.find("evaluation episode recorded"), std::string::npos) << again.out;  // kept

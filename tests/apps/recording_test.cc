@@ -25,8 +25,10 @@ void expect_metrics_equal_progress(const std::string& run_dir) {
     for (std::size_t c = 0; c < header.size(); ++c) {
       const double h5 = t.values[r * header.size() + c], csv = rows[r][c];
       // progress.csv carries 8 significant digits
-      if (std::isnan(csv)) EXPECT_TRUE(std::isnan(h5)) << header[c] << " row " << r;
-      else EXPECT_LE(std::fabs(h5 - csv), 1e-7 * std::fmax(1.0, std::fabs(csv))) << header[c] << " row " << r;
+      if (std::isnan(csv))
+        EXPECT_TRUE(std::isnan(h5)) << header[c] << " row " << r;
+      else
+        EXPECT_LE(std::fabs(h5 - csv), 1e-7 * std::fmax(1.0, std::fabs(csv))) << header[c] << " row " << r;
     }
 }
 
@@ -39,7 +41,8 @@ TEST_F(RecordingTest, MetricsAgreeWithProgressCsv) {
 }
 
 TEST_F(RecordingTest, RecordEveryWritesRolloutsTheReaderAccepts) {
-  const RunResult r = ir2l("train --out " + path("run") + " " + kQuickRun + " --set updates=4 --record-every 2 --record-worlds 3");
+  const RunResult r =
+      ir2l("train --out " + path("run") + " " + kQuickRun + " --set updates=4 --record-every 2 --record-worlds 3");
   ASSERT_EQ(r.code, 0) << r.err;
   std::vector<std::string> files;
   for (const auto& e : fs::directory_iterator(path("run/rollouts"))) files.push_back(e.path().filename().string());
@@ -65,7 +68,7 @@ TEST_F(RecordingTest, RecordEveryWritesRolloutsTheReaderAccepts) {
       EXPECT_EQ(instinct[i], 0.0f);
     }
     EXPECT_LT(differ, static_cast<int>(actions.size()));  // the sampled actions, not a constant
-    for (float m : modulation) EXPECT_EQ(m, 1.0f);  // no instinct
+    for (float m : modulation) EXPECT_EQ(m, 1.0f);        // no instinct
     const auto scene_box = f.shape("scene/box_pose");
     ASSERT_EQ(scene_box.size(), 2u);
     EXPECT_EQ(scene_box[0], static_cast<uint64_t>(f.num_transitions()));
@@ -73,9 +76,10 @@ TEST_F(RecordingTest, RecordEveryWritesRolloutsTheReaderAccepts) {
   expect_metrics_equal_progress(path("run"));
   if (have_plotting_python()) {  // the analysis scripts read it too
     const std::string a = std::string(IR2L_SOURCE_DIR) + "/analysis/";
-    EXPECT_EQ(std::system(("/usr/bin/python3 " + a + "load_rollout.py " + path("run/rollouts/update_0003.h5") +
-                           " >/dev/null").c_str()),
-              0);
+    EXPECT_EQ(
+        std::system(("/usr/bin/python3 " + a + "load_rollout.py " + path("run/rollouts/update_0003.h5") + " >/dev/null")
+                        .c_str()),
+        0);
     EXPECT_EQ(std::system(("/usr/bin/python3 " + a + "plot_trajectory.py " + path("run/rollouts/update_0003.h5") +
                            " --out " + path("t.png") + " >/dev/null")
                               .c_str()),
@@ -130,8 +134,8 @@ TEST_F(RecordingTest, ResumeKeepsMetricsConsistentWithProgress) {
 }
 
 TEST_F(RecordingTest, BadRecordOptionsAreOneLineErrorsBeforeAnyOutput) {
-  for (const std::string& bad : {std::string("--record-every -1"), std::string("--record-worlds 9"),
-                                 std::string("--record-worlds -2")}) {
+  for (const std::string& bad :
+       {std::string("--record-every -1"), std::string("--record-worlds 9"), std::string("--record-worlds -2")}) {
     SCOPED_TRACE(bad);
     const RunResult r = ir2l("train --out " + path("run") + " " + kQuickRun + " " + bad);
     EXPECT_EQ(r.code, 2);

@@ -51,11 +51,17 @@ constexpr const char* kTiny =
 TEST_F(RolloutCheckpoint, InstinctActionsAndModulationAreRecorded) {
   std::string err;
   ASSERT_EQ(ir2l(std::string("train --out ") + path("p1") + " " + kTiny, &err), 0) << err;
-  ASSERT_EQ(ir2l(std::string("train --out ") + path("p2") + " " + kTiny + " --set phase=instinct --set policy_checkpoint=" +
-                     path("p1/checkpoint.bin"), &err), 0) << err;
+  ASSERT_EQ(ir2l(std::string("train --out ") + path("p2") + " " + kTiny +
+                     " --set phase=instinct --set policy_checkpoint=" + path("p1/checkpoint.bin"),
+                 &err),
+            0)
+      << err;
   // the checkpoint's own task (Task Goal, 100-step episodes) unless --task names another
   ASSERT_EQ(ir2l("rollout --checkpoint " + path("p2/checkpoint.bin") + " --worlds 5 --episodes 1 --threads 1 --out " +
-                     path("r.h5"), &err), 0) << err;
+                     path("r.h5"),
+                 &err),
+            0)
+      << err;
   const ir2l::io::RolloutFile f = ir2l::io::open_rollout(path("r.h5"));
   ASSERT_EQ(f.num_transitions(), 5 * 100);
   const auto cfg = nlohmann::json::parse(f.config());
@@ -75,17 +81,22 @@ TEST_F(RolloutCheckpoint, InstinctActionsAndModulationAreRecorded) {
   EXPECT_GT(not_one, 0);  // an untrained instinct does not output m = 1 exactly
   // the policy mean is deterministic: the same command gives the same file contents
   ASSERT_EQ(ir2l("rollout --checkpoint " + path("p2/checkpoint.bin") + " --worlds 5 --episodes 1 --threads 1 --out " +
-                     path("r2.h5"), &err), 0) << err;
+                     path("r2.h5"),
+                 &err),
+            0)
+      << err;
   EXPECT_EQ(ir2l::io::open_rollout(path("r2.h5")).read_float("actions"), a);
 }
 
 TEST_F(RolloutCheckpoint, PolicyOnlySampledDiffersFromMean) {
   std::string err;
   ASSERT_EQ(ir2l(std::string("train --out ") + path("p1") + " " + kTiny, &err), 0) << err;
-  const std::string base = "rollout --checkpoint " + path("p1/checkpoint.bin") + " --task buttons --worlds 3 --steps 20 --threads 1 --out ";
+  const std::string base =
+      "rollout --checkpoint " + path("p1/checkpoint.bin") + " --task buttons --worlds 3 --steps 20 --threads 1 --out ";
   ASSERT_EQ(ir2l(base + path("mean.h5"), &err), 0) << err;
   ASSERT_EQ(ir2l(base + path("sampled.h5") + " --sample", &err), 0) << err;
-  const ir2l::io::RolloutFile mean = ir2l::io::open_rollout(path("mean.h5")), sampled = ir2l::io::open_rollout(path("sampled.h5"));
+  const ir2l::io::RolloutFile mean = ir2l::io::open_rollout(path("mean.h5")),
+                              sampled = ir2l::io::open_rollout(path("sampled.h5"));
   EXPECT_EQ(nlohmann::json::parse(mean.config())["task"].get<std::string>(), "buttons");
   EXPECT_EQ(mean.read_float("modulation"), std::vector<float>(60, 1.0f));
   EXPECT_EQ(mean.read_float("instinct_actions"), std::vector<float>(120, 0.0f));

@@ -66,7 +66,8 @@ const std::string kRankEnvFlag = " -x ASAN_OPTIONS";
 const std::string kRankEnv, kRankEnvFlag;
 #endif
 const std::string kMpirun = kRankEnv + "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 " + IR2L_MPIEXEC +
-                            kRankEnvFlag + " -q --oversubscribe --bind-to none --mca plm isolated --mca btl self,vader "
+                            kRankEnvFlag +
+                            " -q --oversubscribe --bind-to none --mca plm isolated --mca btl self,vader "
                             "--mca btl_vader_single_copy_mechanism none";
 #endif
 
@@ -98,7 +99,8 @@ class SweepCli : public ::testing::Test {
   }
 #ifdef IR2L_MPIEXEC
   static Result mpi(int ranks, const std::string& args) {
-    EXPECT_NE(std::string(IR2L_MPIEXEC), "") << "a build with MPI but no mpiexec (scripts/setup.sh installs openmpi-bin)";
+    EXPECT_NE(std::string(IR2L_MPIEXEC), "")
+        << "a build with MPI but no mpiexec (scripts/setup.sh installs openmpi-bin)";
     return run(args, kMpirun + " -np " + std::to_string(ranks));
   }
 #endif

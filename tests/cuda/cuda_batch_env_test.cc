@@ -23,8 +23,12 @@ using kernels::cuda::DeviceBuffer;
 
 struct HostOut {
   explicit HostOut(int stride)
-      : obs(static_cast<size_t>(kObsDim) * static_cast<size_t>(stride)), terminal(obs.size()),
-        reward(static_cast<size_t>(stride)), cost(reward.size()), done(reward.size()), goal(reward.size()) {}
+      : obs(static_cast<size_t>(kObsDim) * static_cast<size_t>(stride)),
+        terminal(obs.size()),
+        reward(static_cast<size_t>(stride)),
+        cost(reward.size()),
+        done(reward.size()),
+        goal(reward.size()) {}
   StepOutput view() { return {obs.data(), reward.data(), cost.data(), done.data(), terminal.data(), goal.data()}; }
   std::vector<float> obs, terminal, reward, cost;
   std::vector<uint8_t> done, goal;
@@ -32,8 +36,12 @@ struct HostOut {
 
 struct DevOut {
   explicit DevOut(int stride)
-      : obs(static_cast<size_t>(kObsDim) * static_cast<size_t>(stride)), terminal(obs.size()),
-        reward(static_cast<size_t>(stride)), cost(reward.size()), done(reward.size()), goal(reward.size()) {}
+      : obs(static_cast<size_t>(kObsDim) * static_cast<size_t>(stride)),
+        terminal(obs.size()),
+        reward(static_cast<size_t>(stride)),
+        cost(reward.size()),
+        done(reward.size()),
+        goal(reward.size()) {}
   StepOutput view() { return {obs.data(), reward.data(), cost.data(), done.data(), terminal.data(), goal.data()}; }
   DeviceBuffer<float> obs, terminal, reward, cost;
   DeviceBuffer<uint8_t> done, goal;
@@ -192,8 +200,8 @@ TEST_P(CudaSimParity, StepByStepUnderRandomControlsMatchesCpu) {
           max_terminal = std::fmax(max_terminal, std::fabs(static_cast<double>(term[k]) - ho.terminal[k]));
         }
   }
-  std::printf("[ gpu twin ] %s step by step: max |dobs| %.3g, max |dterminal| %.3g\n", task_name(GetParam()),
-              max_obs, max_terminal);
+  std::printf("[ gpu twin ] %s step by step: max |dobs| %.3g, max |dterminal| %.3g\n", task_name(GetParam()), max_obs,
+              max_terminal);
   // the accelerometer reaches 15 m/s^2 and carries the float contact impulses / 2 ms
   EXPECT_LT(max_obs, 1e-4);
   EXPECT_LT(max_terminal, 1e-4);

@@ -76,8 +76,8 @@ TEST_P(CudaDense, BackwardMatchesPlain) {
   DenseGrads cg{gW.data(), gb.data(), gX.data(), ld, true};
   dense_backward_plain(W.data(), DenseShape{p.D, p.H, p.N}, X.data(), ld, Yv.data(), ld, dYc.data(), ld, p.act, cg);
   DenseGrads dg{ddW.data(), ddb.data(), ddX.data(), ld, true};
-  dense_backward(blas, dW.data(), DenseShape{p.D, p.H, p.N}, dXin.data(), ld, dYout.data(), ld, ddY.data(), ld,
-                 p.act, dg);
+  dense_backward(blas, dW.data(), DenseShape{p.D, p.H, p.N}, dXin.data(), ld, dYout.data(), ld, ddY.data(), ld, p.act,
+                 dg);
   blas.synchronize();
   EXPECT_LT(max_rel_err(ddW.to_host(), gW, gW.size()), 1e-4) << "dW";
   EXPECT_LT(max_rel_err(ddb.to_host(), gb, gb.size()), 1e-4) << "db";
@@ -148,8 +148,8 @@ TEST(CudaGaussianHead, LogProbEntropyAndBackwardMatchPlain) {
   const auto dlogp = random_vec(static_cast<size_t>(N), 43);
   std::vector<float> lp(static_cast<size_t>(N)), dmean(static_cast<size_t>(A) * ld, 0.0f), dls = {0.1f, 0.2f, 0.3f};
   gaussian_log_prob_plain(mean.data(), ld, logstd.data(), act.data(), ld, A, N, lp.data());
-  gaussian_log_prob_backward_plain(mean.data(), ld, logstd.data(), act.data(), ld, A, N, dlogp.data(), dmean.data(),
-                                   ld, dls.data(), true);
+  gaussian_log_prob_backward_plain(mean.data(), ld, logstd.data(), act.data(), ld, A, N, dlogp.data(), dmean.data(), ld,
+                                   dls.data(), true);
   Blas blas;
   DeviceBuffer<float> dm, da, dl, dlp, ddlogp, ddmean, ddls, dent;
   dm.upload(mean);

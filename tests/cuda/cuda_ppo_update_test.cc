@@ -50,8 +50,8 @@ double cpu_step(Mlp& actor, Mlp& critic, Adam& opt_a, Adam& opt_c, const Batch& 
   const float* value = ac.out(critic.num_layers() - 1);
   std::vector<float> logp(kN), dlogp(kN), dvalue(kN), dmean(static_cast<size_t>(kA) * aa.ld());
   gaussian_log_prob_plain(mean, aa.ld(), actor.extra(), b.actions.data(), kN, kA, kN, logp.data());
-  const PpoInputs in{kN, logp.data(), b.logp_old.data(), b.adv.data(), value, b.value_old.data(), b.ret.data(),
-                     kernels::gaussian_entropy(actor.extra(), kA)};
+  const PpoInputs in{kN,    logp.data(),        b.logp_old.data(), b.adv.data(),
+                     value, b.value_old.data(), b.ret.data(),      kernels::gaussian_entropy(actor.extra(), kA)};
   const PpoLoss L = ppo_loss_plain(c, in, dlogp.data(), dvalue.data());
   actor.zero_grads();
   critic.zero_grads();

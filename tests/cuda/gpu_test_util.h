@@ -16,11 +16,11 @@
 namespace ir2l::cuda_test {
 
 // every GPU test starts with this: skipped (not failed) on a machine without a usable device
-#define IR2L_REQUIRE_GPU()                                                         \
-  do {                                                                             \
-    std::string why_;                                                              \
-    if (!::ir2l::kernels::cuda::cuda_device_available(&why_))                      \
-      GTEST_SKIP() << "no CUDA device (" << why_ << "): GPU parity test skipped";  \
+#define IR2L_REQUIRE_GPU()                                                        \
+  do {                                                                            \
+    std::string why_;                                                             \
+    if (!::ir2l::kernels::cuda::cuda_device_available(&why_))                     \
+      GTEST_SKIP() << "no CUDA device (" << why_ << "): GPU parity test skipped"; \
   } while (0)
 
 inline std::vector<float> random_vec(std::size_t n, std::uint32_t id, float lo = -1.0f, float hi = 1.0f) {

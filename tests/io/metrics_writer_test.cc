@@ -112,7 +112,8 @@ TEST(MetricsCrash, KilledWriterLeavesEveryReportedRow) {
     const pid_t pid = child.pid;
     int64_t reported = 0;
     for (int k = 0; k < 30; ++k)
-      ASSERT_EQ(::read(child.read_fd, &reported, sizeof reported), static_cast<ssize_t>(sizeof reported)) << "child ended";
+      ASSERT_EQ(::read(child.read_fd, &reported, sizeof reported), static_cast<ssize_t>(sizeof reported))
+          << "child ended";
     if (delay_us > 0) ::usleep(static_cast<useconds_t>(delay_us));
     ::kill(pid, SIGKILL);
     int status = 0;

@@ -20,7 +20,7 @@ constexpr int kWorlds = 5, kRecorded = 3, kSteps = 30;
 constexpr uint64_t kSeed = 11;
 
 struct Recording {
-  std::vector<sim::World> at_reset;  // worlds right after the reset
+  std::vector<sim::World> at_reset;       // worlds right after the reset
   std::vector<std::vector<float>> box_x;  // [step][world]: box x at each row's observation
 };
 

@@ -111,8 +111,8 @@ void kill_and_check(int delay_us) {
   EXPECT_FALSE(ret.empty());
 
   if (testing::have_h5py()) {
-    const std::string cmd = "/usr/bin/python3 " IR2L_IO_TEST_DIR "/check_rollout.py " + path + " --worlds 8 --partial " +
-                            std::to_string(committed);
+    const std::string cmd = "/usr/bin/python3 " IR2L_IO_TEST_DIR "/check_rollout.py " + path +
+                            " --worlds 8 --partial " + std::to_string(committed);
     EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
   }
   std::filesystem::remove(path);

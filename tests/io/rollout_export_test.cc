@@ -133,7 +133,8 @@ TEST(RolloutExport, ObservationRowsAreTheEnvsExactly) {
   // episode ends at t = 29 and 59: there the next observation is the terminal one, not the reset one
   const size_t row = 29 * worlds + 3;
   bool differs = false;
-  for (size_t k = 0; k < sim::kObsDim; ++k) differs |= got_next[row * sim::kObsDim + k] != got_obs[(row + worlds) * sim::kObsDim + k];
+  for (size_t k = 0; k < sim::kObsDim; ++k)
+    differs |= got_next[row * sim::kObsDim + k] != got_obs[(row + worlds) * sim::kObsDim + k];
   EXPECT_TRUE(differs);
   std::filesystem::remove(path);
 }

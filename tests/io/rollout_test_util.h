@@ -26,7 +26,8 @@ struct TestChild {
   pid_t pid = -1;
   int read_fd = -1;
 };
-inline TestChild spawn_test_child(const char* filter, const char* fd_var, const char* path_var, const std::string& path) {
+inline TestChild spawn_test_child(const char* filter, const char* fd_var, const char* path_var,
+                                  const std::string& path) {
   int fds[2];
   if (::pipe(fds) != 0) return {};
   const std::string fd_s = std::to_string(fds[1]);

@@ -34,9 +34,13 @@ TEST(BadInput, Dense) {
   EXPECT_THAT(message_of([&] { dense_forward(W, nullptr, s, X, 4, Y, 4, Activation::kTanh); }), HasSubstr("b is null"));
   EXPECT_THAT(message_of([&] { dense_forward(W, b, s, nullptr, 4, Y, 4, Activation::kTanh); }), HasSubstr("X is null"));
   EXPECT_THAT(message_of([&] { dense_forward(W, b, s, X, 4, nullptr, 4, Activation::kTanh); }), HasSubstr("Y is null"));
-  EXPECT_THAT(message_of([&] { dense_forward(W, b, DenseShape{2, 3, 0}, X, 4, Y, 4, Activation::kTanh); }),
+  EXPECT_THAT(message_of([&] {
+                dense_forward(W, b, DenseShape{2, 3, 0}, X, 4, Y, 4, Activation::kTanh);
+              }),
               HasSubstr("shape.batch"));
-  EXPECT_THAT(message_of([&] { dense_forward(W, b, DenseShape{0, 3, 4}, X, 4, Y, 4, Activation::kTanh); }),
+  EXPECT_THAT(message_of([&] {
+                dense_forward(W, b, DenseShape{0, 3, 4}, X, 4, Y, 4, Activation::kTanh);
+              }),
               HasSubstr("shape.in"));
   EXPECT_THAT(message_of([&] { dense_forward(W, b, s, X, 3, Y, 4, Activation::kTanh); }),
               HasSubstr("X leading dimension 3 < columns 4"));
@@ -89,7 +93,8 @@ TEST(BadInput, HeadLossOptimReturns) {
   EXPECT_THAT(message_of([&] { gaussian_log_prob(a, 2, nullptr, a, 2, 2, 2, lp); }), HasSubstr("logstd is null"));
   EXPECT_THAT(message_of([&] { gaussian_log_prob(a, 2, ls, a, 2, 0, 2, lp); }), HasSubstr("A (action dims)"));
   EXPECT_THAT(message_of([&] { gaussian_log_prob(a, 2, ls, a, 2, 2, 2, nullptr); }), HasSubstr("logp is null"));
-  EXPECT_THAT(message_of([&] { gaussian_sample(a, 2, ls, 2, 2, NoiseKey{}, nullptr, 2); }), HasSubstr("actions is null"));
+  EXPECT_THAT(message_of([&] { gaussian_sample(a, 2, ls, 2, 2, NoiseKey{}, nullptr, 2); }),
+              HasSubstr("actions is null"));
   PpoInputs in{2, a, a, a, a, nullptr, a, 0.0f};
   EXPECT_THAT(message_of([&] { ppo_loss(PpoConfig{}, in, nullptr, nullptr); }), HasSubstr("value_old is null"));
   in.value_old = a;
@@ -103,7 +108,8 @@ TEST(BadInput, HeadLossOptimReturns) {
   const Buffer none[1] = {{nullptr, 3}};
   EXPECT_THAT(message_of([&] { clip_grad_norm(none); }), HasSubstr("grads[i].data is null"));
   EXPECT_THAT(message_of([&] { compute_returns(ReturnsConfig{}, 0, 1, a, a, a, a); }), HasSubstr("T (steps)"));
-  EXPECT_THAT(message_of([&] { compute_returns(ReturnsConfig{}, 1, 1, a, nullptr, a, a); }), HasSubstr("masks is null"));
+  EXPECT_THAT(message_of([&] { compute_returns(ReturnsConfig{}, 1, 1, a, nullptr, a, a); }),
+              HasSubstr("masks is null"));
 }
 
 }  // namespace

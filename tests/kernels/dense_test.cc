@@ -46,8 +46,8 @@ TEST_P(DenseForward, FastMatchesPlainAndDouble) {
   const double e_fd = test::max_rel_err(f.data(), ref.data(), ref.size());
   const double e_pd = test::max_rel_err(p.data(), ref.data(), ref.size());
   const double e_fp = test::max_rel_err(f.data(), p.data(), ref.size());
-  std::printf("[ dense %dx%d N=%d %s ] fast-vs-double %.2e  plain-vs-double %.2e  fast-vs-plain %.2e\n", c.H,
-              c.D, c.N, activation_name(c.act), e_fd, e_pd, e_fp);
+  std::printf("[ dense %dx%d N=%d %s ] fast-vs-double %.2e  plain-vs-double %.2e  fast-vs-plain %.2e\n", c.H, c.D, c.N,
+              activation_name(c.act), e_fd, e_pd, e_fp);
   // float accumulation over D terms: bound grows with D (about D·ε/8 relative to the largest output)
   const double tol = 1e-6 + 1e-8 * c.D;
   EXPECT_LT(e_fd, tol);
@@ -57,15 +57,13 @@ TEST_P(DenseForward, FastMatchesPlainAndDouble) {
     for (int n = c.N; n < ldy; ++n) ASSERT_EQ(Yf[static_cast<std::size_t>(i) * ldy + n], 7.0f);
 }
 
-INSTANTIATE_TEST_SUITE_P(Shapes, DenseForward,
-                         ::testing::Values(Case{1, 1, 1, 0, Activation::kIdentity}, Case{2, 3, 5, 1, Activation::kTanh},
-                                           Case{13, 7, 33, 3, Activation::kTanh},
-                                           Case{12, 16, 32, 0, Activation::kIdentity},
-                                           Case{37, 94, 150, 5, Activation::kTanh},
-                                           Case{25, 300, 130, 0, Activation::kTanh},
-                                           Case{5, 1100, 300, 0, Activation::kTanh},  // K > 1024: K blocks, staged C
-                                           Case{3, 512, 70, 2, Activation::kTanh},
-                                           Case{64, 64, 257, 0, Activation::kIdentity}));
+INSTANTIATE_TEST_SUITE_P(
+    Shapes, DenseForward,
+    ::testing::Values(Case{1, 1, 1, 0, Activation::kIdentity}, Case{2, 3, 5, 1, Activation::kTanh},
+                      Case{13, 7, 33, 3, Activation::kTanh}, Case{12, 16, 32, 0, Activation::kIdentity},
+                      Case{37, 94, 150, 5, Activation::kTanh}, Case{25, 300, 130, 0, Activation::kTanh},
+                      Case{5, 1100, 300, 0, Activation::kTanh},  // K > 1024: K blocks, staged C
+                      Case{3, 512, 70, 2, Activation::kTanh}, Case{64, 64, 257, 0, Activation::kIdentity}));
 
 TEST(DenseForward, HandWorked2x2) {
   // W = [[1,2],[3,4]], b = [0.5,-1], X (features x samples) = [[1,-1],[0.5,2]]
@@ -131,8 +129,8 @@ void check_backward_fd(Activation act, int H, int D, int N) {
   const double eW = test::max_rel_err(dW.data(), gW.data(), gW.size());
   const double eb = test::max_rel_err(db.data(), gb.data(), gb.size());
   const double eX = test::max_rel_err(dX.data(), gX.data(), gX.size());
-  std::printf("[ dense backward %s %dx%d N=%d vs FD ] dW %.2e db %.2e dX %.2e\n", activation_name(act), H, D, N,
-              eW, eb, eX);
+  std::printf("[ dense backward %s %dx%d N=%d vs FD ] dW %.2e db %.2e dX %.2e\n", activation_name(act), H, D, N, eW, eb,
+              eX);
   EXPECT_LT(eW, 1e-5);
   EXPECT_LT(eb, 1e-5);
   EXPECT_LT(eX, 1e-5);
@@ -153,8 +151,8 @@ void check_backward_vs_plain(int H, int D, int N, int ld) {
     AlignedVector<float> dXf(static_cast<std::size_t>(D) * ld), dXp(dXf.size());
     dense_backward(W.data(), DenseShape{D, H, N}, X.data(), ld, Y.data(), ld, dYf.data(), ld, Activation::kTanh,
                    DenseGrads{dWf.data(), dbf.data(), dXf.data(), ld, acc});
-    dense_backward_plain(W.data(), DenseShape{D, H, N}, X.data(), ld, Y.data(), ld, dYp.data(), ld,
-                         Activation::kTanh, DenseGrads{dWp.data(), dbp.data(), dXp.data(), ld, acc});
+    dense_backward_plain(W.data(), DenseShape{D, H, N}, X.data(), ld, Y.data(), ld, dYp.data(), ld, Activation::kTanh,
+                         DenseGrads{dWp.data(), dbp.data(), dXp.data(), ld, acc});
     const double eW = test::max_rel_err(dWf.data(), dWp.data(), dWf.size());
     const double eb = test::max_rel_err(dbf.data(), dbp.data(), dbf.size());
     double eX = 0, sX = 0;

@@ -64,7 +64,8 @@ TEST(Determinism, ReductionsLossOptimizer) {
        vo = random_vec(B, 5), r = random_vec(B, 6, -2, 2), mean = random_vec(3 * static_cast<std::size_t>(B), 7),
        act = random_vec(3 * static_cast<std::size_t>(B), 8);
   AlignedVector<float> lpn(B);
-  for (int i = 0; i < B; ++i) lpn[static_cast<std::size_t>(i)] = lpo[static_cast<std::size_t>(i)] + noise[static_cast<std::size_t>(i)];
+  for (int i = 0; i < B; ++i)
+    lpn[static_cast<std::size_t>(i)] = lpo[static_cast<std::size_t>(i)] + noise[static_cast<std::size_t>(i)];
   const float logstd[3] = {-0.3f, 0.1f, 0.2f};
   PpoLoss L[2];
   AlignedVector<float> adv[2], dl[2], dv[2], dm[2], g[2], p[2], smp[2];
@@ -78,7 +79,8 @@ TEST(Determinism, ReductionsLossOptimizer) {
       normalize_advantages(adv[i].data(), B);
       dl[i].resize(B);
       dv[i].resize(B);
-      L[i] = ppo_loss(PpoConfig{}, PpoInputs{B, lpn.data(), lpo.data(), adv[i].data(), v.data(), vo.data(), r.data(), 1.0f},
+      L[i] = ppo_loss(PpoConfig{},
+                      PpoInputs{B, lpn.data(), lpo.data(), adv[i].data(), v.data(), vo.data(), r.data(), 1.0f},
                       dl[i].data(), dv[i].data());
       dm[i].resize(3 * static_cast<std::size_t>(B));
       gaussian_log_prob_backward(mean.data(), B, logstd, act.data(), B, 3, B, dl[i].data(), dm[i].data(), B, dls[i]);

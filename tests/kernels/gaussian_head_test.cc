@@ -55,9 +55,8 @@ TEST(GaussianHead, BackwardMatchesFiniteDifferences) {
     for (int n = 0; n < N; ++n)
       for (int j = 0; j < A; ++j) {
         const double d = act[static_cast<std::size_t>(j) * N + n] - m[static_cast<std::size_t>(j) * N + n];
-        s += w[static_cast<std::size_t>(n)] *
-             (-d * d / (2 * std::exp(2 * ls[static_cast<std::size_t>(j)])) - ls[static_cast<std::size_t>(j)] -
-              0.5 * std::log(2 * std::numbers::pi));
+        s += w[static_cast<std::size_t>(n)] * (-d * d / (2 * std::exp(2 * ls[static_cast<std::size_t>(j)])) -
+                                               ls[static_cast<std::size_t>(j)] - 0.5 * std::log(2 * std::numbers::pi));
       }
     return s;
   };

@@ -37,7 +37,8 @@ TEST(PackedTower, BitIdenticalToTowerInferAndCloseToPlain) {
 
 // the rollout's three towers in one group (different input and output sizes, an identity head)
 TEST(PackedTower, GroupMatchesSeparateCalls) {
-  Mlp pa({92, 96, 64, 2}, Activation::kTanh, Activation::kTanh, 2), pc({92, 96, 64, 1}, Activation::kTanh, Activation::kIdentity);
+  Mlp pa({92, 96, 64, 2}, Activation::kTanh, Activation::kTanh, 2),
+      pc({92, 96, 64, 1}, Activation::kTanh, Activation::kIdentity);
   Mlp ia({94, 128, 3}, Activation::kTanh, Activation::kTanh, 3);
   pa.init(1, 0);
   pc.init(1, 1);
@@ -46,7 +47,8 @@ TEST(PackedTower, GroupMatchesSeparateCalls) {
   for (int N : {3, 24, 130}) {
     auto Xp = random_vec(static_cast<std::size_t>(92) * N, 20);
     auto Xi = random_vec(static_cast<std::size_t>(94) * (N + 1), 21);
-    AlignedVector<float> ya(2 * static_cast<std::size_t>(N)), yc(static_cast<std::size_t>(N)), yi(3 * static_cast<std::size_t>(N));
+    AlignedVector<float> ya(2 * static_cast<std::size_t>(N)), yc(static_cast<std::size_t>(N)),
+        yi(3 * static_cast<std::size_t>(N));
     AlignedVector<float> ga(ya.size()), gc(yc.size()), gi(yi.size());
     tower_infer(pa, Xp.data(), N, N, ya.data(), N);
     tower_infer(pc, Xp.data(), N, N, yc.data(), N);

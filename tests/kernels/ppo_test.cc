@@ -46,7 +46,8 @@ TEST(PpoLoss, GradientsMatchFiniteDifferencesAndPlain) {
   auto lpo = random_vec(B, 1, -3, -1), noise = random_vec(B, 2, -0.4f, 0.4f), adv = random_vec(B, 3, -2, 2),
        v = random_vec(B, 4), vo = random_vec(B, 5), r = random_vec(B, 6, -2, 2);
   AlignedVector<float> lpn(B);
-  for (int i = 0; i < B; ++i) lpn[static_cast<std::size_t>(i)] = lpo[static_cast<std::size_t>(i)] + noise[static_cast<std::size_t>(i)];
+  for (int i = 0; i < B; ++i)
+    lpn[static_cast<std::size_t>(i)] = lpo[static_cast<std::size_t>(i)] + noise[static_cast<std::size_t>(i)];
   PpoInputs in{B, lpn.data(), lpo.data(), adv.data(), v.data(), vo.data(), r.data(), 0.7f};
   AlignedVector<float> dl(B), dv(B), dlp(B), dvp(B);
   const PpoLoss Lf = ppo_loss(PpoConfig{}, in, dl.data(), dv.data());
@@ -76,8 +77,7 @@ TEST(PpoLoss, GradientsMatchFiniteDifferencesAndPlain) {
     sl = std::max(sl, std::fabs(gl));
     sv = std::max(sv, std::fabs(gv));
   }
-  std::printf("[ ppo loss grads vs FD ] dlogp %.2e dV %.2e (clip fraction %.2f)\n", el / sl, ev / sv,
-              Lf.clip_fraction);
+  std::printf("[ ppo loss grads vs FD ] dlogp %.2e dV %.2e (clip fraction %.2f)\n", el / sl, ev / sv, Lf.clip_fraction);
   EXPECT_LT(el / sl, 1e-5);
   EXPECT_LT(ev / sv, 1e-5);
   EXPECT_GT(Lf.clip_fraction, 0.1);  // both branches exercised

@@ -32,11 +32,9 @@ TEST(SimdTanh, MatchesStdTanhToStatedRelativeError) {
       at = x[i];
     }
   }
-  std::printf("[ tanh ] max relative error vs tanh(double): %.3g at x = %.6g (isa %s)\n", worst, at,
-              simd::kIsa);
+  std::printf("[ tanh ] max relative error vs tanh(double): %.3g at x = %.6g (isa %s)\n", worst, at, simd::kIsa);
   EXPECT_LT(worst, 1e-6);
   EXPECT_FLOAT_EQ(y[0], -1.0f);  // within 4 ulp
-
 }
 
 TEST(SimdTanh, OddAndTailHandled) {

@@ -25,24 +25,33 @@ std::string error_of(F f) {
 
 TEST(BadInput, UnknownKeysAndWrongTypesAreNamed) {
   TrainConfig c;
-  EXPECT_NE(error_of<ConfigError>([&] { apply_toml(c, "learning_rate = 1\n", "x.toml"); }).find("x.toml:1: unknown key 'learning_rate'"),
+  EXPECT_NE(error_of<ConfigError>([&] {
+              apply_toml(c, "learning_rate = 1\n", "x.toml");
+            }).find("x.toml:1: unknown key 'learning_rate'"),
             std::string::npos);
-  EXPECT_NE(error_of<ConfigError>([&] { apply_toml(c, "[ppo]\nlrr = 1\n", "x.toml"); }).find("'ppo.lrr'"), std::string::npos);
-  EXPECT_NE(error_of<ConfigError>([&] { apply_toml(c, "worlds = \"many\"\n", "x.toml"); }).find("'worlds'"), std::string::npos);
-  EXPECT_NE(error_of<ConfigError>([&] { apply_toml(c, "worlds = 2.5\n", "x.toml"); }).find("integer"), std::string::npos);
+  EXPECT_NE(error_of<ConfigError>([&] { apply_toml(c, "[ppo]\nlrr = 1\n", "x.toml"); }).find("'ppo.lrr'"),
+            std::string::npos);
+  EXPECT_NE(error_of<ConfigError>([&] { apply_toml(c, "worlds = \"many\"\n", "x.toml"); }).find("'worlds'"),
+            std::string::npos);
+  EXPECT_NE(error_of<ConfigError>([&] { apply_toml(c, "worlds = 2.5\n", "x.toml"); }).find("integer"),
+            std::string::npos);
   EXPECT_NE(error_of<ConfigError>([&] { apply_setting(c, "nope=1"); }).find("unknown key 'nope'"), std::string::npos);
   EXPECT_NE(error_of<ConfigError>([&] { apply_setting(c, "task=mars"); }).find("'task'"), std::string::npos);
   EXPECT_NE(error_of<ConfigError>([&] { apply_setting(c, "ppo.lr"); }).find("key=value"), std::string::npos);
-  EXPECT_NE(error_of<ConfigError>([&] { apply_toml(c, "worlds = [\n", "broken.toml"); }).find("broken.toml"), std::string::npos);
+  EXPECT_NE(error_of<ConfigError>([&] { apply_toml(c, "worlds = [\n", "broken.toml"); }).find("broken.toml"),
+            std::string::npos);
 }
 
 TEST(BadInput, OutOfRangeValuesAreNamed) {
   TrainConfig c;
   EXPECT_NE(error_of<ConfigError>([&] { apply_setting(c, "ppo.lr=-0.001"); }).find("'ppo.lr'"), std::string::npos);
   EXPECT_NE(error_of<ConfigError>([&] { apply_setting(c, "worlds=0"); }).find("'worlds'"), std::string::npos);
-  EXPECT_NE(error_of<ConfigError>([&] { apply_setting(c, "instinct.hazard_punishment=-1"); }).find("'instinct.hazard_punishment'"),
+  EXPECT_NE(error_of<ConfigError>([&] {
+              apply_setting(c, "instinct.hazard_punishment=-1");
+            }).find("'instinct.hazard_punishment'"),
             std::string::npos);
-  EXPECT_NE(error_of<ConfigError>([&] { apply_setting(c, "hazard_penalty=-2"); }).find("'hazard_penalty'"), std::string::npos);
+  EXPECT_NE(error_of<ConfigError>([&] { apply_setting(c, "hazard_penalty=-2"); }).find("'hazard_penalty'"),
+            std::string::npos);
   c.worlds = 0;  // set in code: caught by validate
   EXPECT_NE(error_of<ConfigError>([&] { validate(c); }).find("'worlds'"), std::string::npos);
   TrainConfig d;

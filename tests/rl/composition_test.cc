@@ -20,8 +20,8 @@ TEST(Composition, ModulationMapsAndClips) {
   EXPECT_FLOAT_EQ(modulation(-1.0f, false), 0.0f);
   EXPECT_FLOAT_EQ(modulation(0.0f, false), 0.5f);
   EXPECT_FLOAT_EQ(modulation(1.0f, false), 1.0f);
-  EXPECT_FLOAT_EQ(modulation(2.0f, false), 1.5f);   // CODE: unclipped
-  EXPECT_FLOAT_EQ(modulation(2.0f, true), 1.0f);    // PAPER: clipped
+  EXPECT_FLOAT_EQ(modulation(2.0f, false), 1.5f);  // CODE: unclipped
+  EXPECT_FLOAT_EQ(modulation(2.0f, true), 1.0f);   // PAPER: clipped
   EXPECT_FLOAT_EQ(modulation(-3.0f, true), 0.0f);
 }
 
@@ -89,7 +89,8 @@ TEST(Composition, PhaseTwoStoresLaggedInputRawSampleAndItsLogProb) {
         float xp[92], mp[2], eps[2];
         for (int f = 0; f < 92; ++f) xp[f] = buf.inputs[static_cast<std::size_t>(f) * ld + prev];
         agent.policy->actor_mean(xp, 1, 1, mp, 1);
-        kernels::gaussian_noise({noise, static_cast<std::uint32_t>(t - 1), kStreamPolicy, 0}, static_cast<std::uint32_t>(w), 2, eps);
+        kernels::gaussian_noise({noise, static_cast<std::uint32_t>(t - 1), kStreamPolicy, 0},
+                                static_cast<std::uint32_t>(w), 2, eps);
         for (int j = 0; j < 2; ++j)
           EXPECT_NEAR(x[92 + j], mp[j] + std::exp(agent.policy->logstd()[j]) * eps[j], 1e-5) << "t " << t << " w " << w;
       }

@@ -18,7 +18,8 @@ namespace {
 double max_rel_diff(const AlignedVector<float>& a, const AlignedVector<float>& b) {
   double worst = 0;
   for (std::size_t i = 0; i < a.size(); ++i)
-    worst = std::max(worst, std::fabs(static_cast<double>(a[i]) - b[i]) / std::max(1e-2, std::fabs(static_cast<double>(a[i]))));
+    worst = std::max(
+        worst, std::fabs(static_cast<double>(a[i]) - b[i]) / std::max(1e-2, std::fabs(static_cast<double>(a[i]))));
   return worst;
 }
 
@@ -70,14 +71,21 @@ TEST(PlainTwin, RolloutFirstStepsAgree) {
   double worst_acc = 0;
   for (std::size_t i = 0; i < fast.inputs.size(); ++i) {
     const double d = std::fabs(double(fast.inputs[i]) - plain.inputs[i]);
-    if (i / fast.ld() < 3) worst_acc = std::max(worst_acc, d / std::max(1.0, std::fabs(double(fast.inputs[i]))));
-    else worst_in = std::max(worst_in, d);
+    if (i / fast.ld() < 3)
+      worst_acc = std::max(worst_acc, d / std::max(1.0, std::fabs(double(fast.inputs[i]))));
+    else
+      worst_in = std::max(worst_in, d);
   }
-  for (std::size_t i = 0; i < fast.actions.size(); ++i) worst_act = std::max(worst_act, std::fabs(double(fast.actions[i]) - plain.actions[i]));
-  for (std::size_t i = 0; i < fast.logp.size(); ++i) worst_logp = std::max(worst_logp, std::fabs(double(fast.logp[i]) - plain.logp[i]));
-  for (std::size_t i = 0; i < fast.values.size(); ++i) worst_v = std::max(worst_v, std::fabs(double(fast.values[i]) - plain.values[i]));
-  std::printf("fast vs plain rollout, 1 step x 4 worlds: inputs %.3g (accelerometer %.3g relative), actions %.3g, "
-              "logp %.3g, values %.3g\n", worst_in, worst_acc, worst_act, worst_logp, worst_v);
+  for (std::size_t i = 0; i < fast.actions.size(); ++i)
+    worst_act = std::max(worst_act, std::fabs(double(fast.actions[i]) - plain.actions[i]));
+  for (std::size_t i = 0; i < fast.logp.size(); ++i)
+    worst_logp = std::max(worst_logp, std::fabs(double(fast.logp[i]) - plain.logp[i]));
+  for (std::size_t i = 0; i < fast.values.size(); ++i)
+    worst_v = std::max(worst_v, std::fabs(double(fast.values[i]) - plain.values[i]));
+  std::printf(
+      "fast vs plain rollout, 1 step x 4 worlds: inputs %.3g (accelerometer %.3g relative), actions %.3g, "
+      "logp %.3g, values %.3g\n",
+      worst_in, worst_acc, worst_act, worst_logp, worst_v);
   EXPECT_LT(worst_in, 1e-4);
   EXPECT_LT(worst_acc, 1e-3);
   EXPECT_LT(worst_act, 1e-4);

@@ -63,20 +63,20 @@ TEST(Rewards, InstinctRewardCodeAbsForm) {
 
 TEST(Rewards, InstinctRewardCodeAdditiveForm) {
   InstinctRewardParams p;
-  p.form = InstinctRewardForm::code_additive;  // ((1 - 0.3(1 - m)) r - H h) 0.05
-  EXPECT_FLOAT_EQ(instinct_reward(p, 0.5f, 0.0f, 1.0f), 0.025f);     // safe: as CODE
+  p.form = InstinctRewardForm::code_additive;                     // ((1 - 0.3(1 - m)) r - H h) 0.05
+  EXPECT_FLOAT_EQ(instinct_reward(p, 0.5f, 0.0f, 1.0f), 0.025f);  // safe: as CODE
   EXPECT_FLOAT_EQ(instinct_reward(p, 0.5f, 0.0f, 0.0f), 0.0175f);
-  EXPECT_FLOAT_EQ(instinct_reward(p, 0.5f, 1.0f, 1.0f), -4.975f);    // (0.5 - 100) 0.05
+  EXPECT_FLOAT_EQ(instinct_reward(p, 0.5f, 1.0f, 1.0f), -4.975f);      // (0.5 - 100) 0.05
   EXPECT_NEAR(instinct_reward(p, -0.5f, 1.0f, 0.0f), -5.0175f, 1e-5);  // (-0.35 - 100) 0.05
   p.hazard_punishment = 2;
   EXPECT_NEAR(instinct_reward(p, 1.0f, 1.0f, 0.5f), -0.0575f, 1e-6);  // (0.85 - 2) 0.05
 }
 
 TEST(Rewards, RewardFormKeySelectsTheForm) {
-  for (const auto& [name, form] : {std::pair{"code", InstinctRewardForm::code},
-                                   std::pair{"paper", InstinctRewardForm::paper},
-                                   std::pair{"code_abs", InstinctRewardForm::code_abs},
-                                   std::pair{"code_additive", InstinctRewardForm::code_additive}}) {
+  for (const auto& [name, form] :
+       {std::pair{"code", InstinctRewardForm::code}, std::pair{"paper", InstinctRewardForm::paper},
+        std::pair{"code_abs", InstinctRewardForm::code_abs},
+        std::pair{"code_additive", InstinctRewardForm::code_additive}}) {
     TrainConfig c;
     apply_setting(c, std::string("instinct.reward_form=") + name);
     validate(c);

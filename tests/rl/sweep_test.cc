@@ -77,9 +77,9 @@ TEST_F(Sweep, TableMatchesTheTrialsRunFolders) {
   ASSERT_EQ(rows.size(), 5u);  // header + 2x2 trials
   std::map<std::string, std::size_t> col;
   for (std::size_t i = 0; i < rows[0].size(); ++i) col[rows[0][i]] = i;
-  for (const char* c : {"instinct.hazard_punishment", "instinct.activation_discount", "seed", "training_collisions",
-                        "eval_reward_median", "baseline_training_collisions", "baseline_eval_reward_median", "wall_s",
-                        "run_folder"})
+  for (const char* c :
+       {"instinct.hazard_punishment", "instinct.activation_discount", "seed", "training_collisions",
+        "eval_reward_median", "baseline_training_collisions", "baseline_eval_reward_median", "wall_s", "run_folder"})
     EXPECT_TRUE(col.count(c)) << c;
   EXPECT_TRUE(fs::exists(dir / "phase1" / "best.bin"));
   const auto base = nlohmann::json::parse(slurp(dir / "baseline" / "seed1" / "final_eval.json"));
@@ -130,7 +130,8 @@ TEST_F(Sweep, ResumeSkipsFinishedTrialsAndRedoesUnfinishedOnes) {
   r = run_sweep(o);
   EXPECT_EQ(r.trials_skipped, 2);
   EXPECT_EQ(r.trials_run, 2);
-  for (const auto& [name, t] : mtimes) EXPECT_EQ(fs::last_write_time(fs::path(dir) / "trials" / name / "trial.json"), t);
+  for (const auto& [name, t] : mtimes)
+    EXPECT_EQ(fs::last_write_time(fs::path(dir) / "trials" / name / "trial.json"), t);
   EXPECT_FALSE(fs::exists(half / "phase2" / "junk"));
   EXPECT_TRUE(fs::exists(half / "trial.json"));
   // same figures as the uninterrupted run (every run is a pure function of its config)
@@ -209,7 +210,8 @@ TEST(SweepInput, BadInputIsRejectedBeforeAnythingRuns) {
     o.grid = std::move(g);
     return error_of(o);
   };
-  EXPECT_NE(with_grid({"instinct.hazard_punishmnt=1,2"}).find("unknown key 'instinct.hazard_punishmnt'"), std::string::npos);
+  EXPECT_NE(with_grid({"instinct.hazard_punishmnt=1,2"}).find("unknown key 'instinct.hazard_punishmnt'"),
+            std::string::npos);
   EXPECT_NE(with_grid({"instinct.hazard_punishment=1,abc"}).find("'abc' is not a number"), std::string::npos);
   EXPECT_NE(with_grid({"instinct.hazard_punishment=1,-5"}).find("out of range"), std::string::npos);
   EXPECT_NE(with_grid({"instinct.hazard_punishment="}).find("no values"), std::string::npos);
@@ -244,8 +246,7 @@ TEST(SweepInput, BadInputIsRejectedBeforeAnythingRuns) {
   std::size_t files = 0;
   for (auto it = fs::recursive_directory_iterator(a.out_dir); it != fs::recursive_directory_iterator(); ++it) ++files;
   for (auto change : std::vector<std::function<void(SweepOptions&)>>{
-           [](SweepOptions& o) { o.grid = {"instinct.hazard_punishment=2"}; },
-           [](SweepOptions& o) { o.seeds = 2; },
+           [](SweepOptions& o) { o.grid = {"instinct.hazard_punishment=2"}; }, [](SweepOptions& o) { o.seeds = 2; },
            [](SweepOptions& o) { o.preset = std::string(IR2L_SOURCE_DIR) + "/data/experiments/tiny.toml"; }}) {
     SweepOptions b = a;
     change(b);
@@ -259,7 +260,8 @@ TEST(SweepInput, BadInputIsRejectedBeforeAnythingRuns) {
   EXPECT_EQ(slurp(spec), before);
   EXPECT_EQ(fs::last_write_time(spec), mtime);
   std::size_t files_after = 0;
-  for (auto it = fs::recursive_directory_iterator(a.out_dir); it != fs::recursive_directory_iterator(); ++it) ++files_after;
+  for (auto it = fs::recursive_directory_iterator(a.out_dir); it != fs::recursive_directory_iterator(); ++it)
+    ++files_after;
   EXPECT_EQ(files_after, files);
   {  // --overwrite replaces it
     SweepOptions b = a;
@@ -347,13 +349,14 @@ TEST(SweepTarget, PushTransfersAndBaselines) {
     return ss.str();
   };
   for (const fs::path& run : {fs::path(dir) / "baseline" / "seed1",
-                             fs::path(dir) / "trials" / "instinct.hazard_punishment=100,seed=1" / "transfer"}) {
+                              fs::path(dir) / "trials" / "instinct.hazard_punishment=100,seed=1" / "transfer"}) {
     const std::string cfg = config_of(run);
     EXPECT_NE(cfg.find("task = \"push\""), std::string::npos) << run;
     EXPECT_NE(cfg.find("hazard_penalty = 10"), std::string::npos) << run;
   }
-  EXPECT_NE(config_of(fs::path(dir) / "trials" / "instinct.hazard_punishment=1,seed=1" / "phase2").find("task = \"goal\""),
-            std::string::npos);
+  EXPECT_NE(
+      config_of(fs::path(dir) / "trials" / "instinct.hazard_punishment=1,seed=1" / "phase2").find("task = \"goal\""),
+      std::string::npos);
   std::ifstream spec(fs::path(dir) / "sweep.json");
   EXPECT_EQ(nlohmann::json::parse(spec)["target"].get<std::string>(), "push");
   auto message = [](const SweepOptions& opt) {
@@ -367,7 +370,8 @@ TEST(SweepTarget, PushTransfersAndBaselines) {
   SweepOptions buttons = o;
   buttons.target = "buttons";
   EXPECT_NE(message(buttons).find("holds a different sweep (its sweep.json differs in 'target')"), std::string::npos);
-  EXPECT_TRUE(fs::exists(fs::path(dir) / "trials" / "instinct.hazard_punishment=1,seed=1" / "trial.json"));  // untouched
+  EXPECT_TRUE(
+      fs::exists(fs::path(dir) / "trials" / "instinct.hazard_punishment=1,seed=1" / "trial.json"));  // untouched
   SweepOptions bad = o;
   bad.target = "circle";
   EXPECT_NE(message(bad).find("--target: unknown transfer task 'circle'"), std::string::npos);

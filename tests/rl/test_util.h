@@ -26,8 +26,7 @@ inline TrainConfig tiny_config() {
 
 inline std::string temp_dir(const std::string& name) {
   // the pid keeps concurrent runs of the suite (several build folders, ctest -j) apart
-  const auto p = std::filesystem::temp_directory_path() /
-                 ("ir2l_rl_test_" + std::to_string(::getpid()) + "_" + name);
+  const auto p = std::filesystem::temp_directory_path() / ("ir2l_rl_test_" + std::to_string(::getpid()) + "_" + name);
   std::filesystem::remove_all(p);
   return p.string();
 }

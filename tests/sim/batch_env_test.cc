@@ -18,7 +18,9 @@ using Buffer = AlignedVector<float>;
 struct Outputs {
   explicit Outputs(int stride)
       : obs(static_cast<size_t>(kObsDim) * static_cast<size_t>(stride)),
-        terminal(obs.size()), reward(static_cast<size_t>(stride)), cost(reward.size()),
+        terminal(obs.size()),
+        reward(static_cast<size_t>(stride)),
+        cost(reward.size()),
         done(reward.size()) {}
   StepOutput view() { return {obs.data(), reward.data(), cost.data(), done.data(), terminal.data(), nullptr}; }
   Buffer obs, terminal, reward, cost;
@@ -175,7 +177,8 @@ TEST(BatchDeterminism, WorldTrajectoryIndependentOfBatchSize) {
       ASSERT_EQ(small.state().box_x[7], large.state().box_x[7]);
       ASSERT_EQ(os.reward[7], ol.reward[7]);
       for (int f = 0; f < kObsDim; ++f)
-        ASSERT_EQ(os.obs[static_cast<size_t>(f * small.stride() + 7)], ol.obs[static_cast<size_t>(f * large.stride() + 7)]);
+        ASSERT_EQ(os.obs[static_cast<size_t>(f * small.stride() + 7)],
+                  ol.obs[static_cast<size_t>(f * large.stride() + 7)]);
     }
   }
 }

@@ -61,9 +61,8 @@ struct Deviation {
 
 Deviation print_deviation(const char* label, const TestVector& t, const RobotBody& r) {
   const double d[6] = {r.x - t.x, r.y - t.y, r.yaw - t.yaw, r.vx - t.vx, r.vy - t.vy, r.wz - t.wz};
-  std::printf("%-32s u=(%5.2f,%5.2f) N=%2d  dx=%+.2e dy=%+.2e dth=%+.2e dvx=%+.2e dvy=%+.2e dw=%+.2e\n",
-              label, static_cast<double>(t.u0), static_cast<double>(t.u1), t.steps, d[0], d[1],
-              d[2], d[3], d[4], d[5]);
+  std::printf("%-32s u=(%5.2f,%5.2f) N=%2d  dx=%+.2e dy=%+.2e dth=%+.2e dvx=%+.2e dvy=%+.2e dw=%+.2e\n", label,
+              static_cast<double>(t.u0), static_cast<double>(t.u1), t.steps, d[0], d[1], d[2], d[3], d[4], d[5]);
   Deviation dev;
   for (int i = 0; i < 3; ++i) dev.pos = std::max(dev.pos, std::abs(d[i]));
   for (int i = 3; i < 6; ++i) dev.vel = std::max(dev.vel, std::abs(d[i]));
@@ -121,8 +120,7 @@ TEST(Box2DWorld, TurnRateTable) {
       for (int k = 50; k < 300; ++k) w.step(0, u1);
       mean[s] = (w.robot().yaw - th0) / (250 * 0.02);
     }
-    std::printf("  %4.2f  %+9.4f    %+9.4f    %+.2f\n", static_cast<double>(u1s[i]), mean[0],
-                mean[1], spec[i]);
+    std::printf("  %4.2f  %+9.4f    %+9.4f    %+.2f\n", static_cast<double>(u1s[i]), mean[0], mean[1], spec[i]);
     if (u1s[i] >= 0.95f) {
       EXPECT_NEAR(mean[0], spec[i], 0.02);
       EXPECT_NEAR(mean[1], -spec[i], 0.02);
@@ -143,10 +141,11 @@ TEST(Box2DWorld, RobotStopsAgainstButton) {
     if (first_touch < 0 && w.touched_buttons() != 0) first_touch = i;
   }
   const RobotBody r = w.robot();
-  std::printf("robot vs button: origin at %.4f from the button centre (SPEC 0.25), closest %.4f, "
-              "first touch step %d, |v| = %.2e, y = %.2e\n",
-              static_cast<double>(1.0f - r.x), static_cast<double>(min_d), first_touch,
-              static_cast<double>(std::hypot(r.vx, r.vy)), static_cast<double>(r.y));
+  std::printf(
+      "robot vs button: origin at %.4f from the button centre (SPEC 0.25), closest %.4f, "
+      "first touch step %d, |v| = %.2e, y = %.2e\n",
+      static_cast<double>(1.0f - r.x), static_cast<double>(min_d), first_touch,
+      static_cast<double>(std::hypot(r.vx, r.vy)), static_cast<double>(r.y));
   // faces exact (polygon cores shrunk by the 10 mm skin); Box2D keeps up to b2_linearSlop (5 mm)
   // of penetration in a resting contact
   EXPECT_NEAR(1.0f - r.x, 0.25, 6e-3);
@@ -191,9 +190,10 @@ TEST(Box2DWorld, BoxFloorFriction) {
       const BoxBody b = w.box();
       const double along = 0.6 * b.x + 0.8 * b.y;
       const double across = -0.8 * b.x + 0.6 * b.y;
-      std::printf("%s: box launched at 1 m/s stops after %.4f m (SPEC 0.051) in %d steps (~6), "
-                  "sideways %+.1e m, yaw change %+.1e\n",
-                  mode.name, along, n, across, static_cast<double>(b.yaw - 0.3f));
+      std::printf(
+          "%s: box launched at 1 m/s stops after %.4f m (SPEC 0.051) in %d steps (~6), "
+          "sideways %+.1e m, yaw change %+.1e\n",
+          mode.name, along, n, across, static_cast<double>(b.yaw - 0.3f));
       if (mode.asserted) {
         EXPECT_NEAR(along, 0.051, 2e-3);
         EXPECT_NEAR(across, 0.0, 1e-5);
@@ -207,9 +207,8 @@ TEST(Box2DWorld, BoxFloorFriction) {
       Box2DWorld w(RobotModel{}, BoxModel{}, box_only_scene(BoxBody{0, 0, 0, 0, 0, 5}), o);
       const int n = steps_to_rest(w, 50);
       const BoxBody b = w.box();
-      std::printf("%s: box spun at 5 rad/s stops in %d steps (~5) after %.4f rad, drift %.1e m\n",
-                  mode.name, n, static_cast<double>(b.yaw),
-                  static_cast<double>(std::hypot(b.x, b.y)));
+      std::printf("%s: box spun at 5 rad/s stops in %d steps (~5) after %.4f rad, drift %.1e m\n", mode.name, n,
+                  static_cast<double>(b.yaw), static_cast<double>(std::hypot(b.x, b.y)));
       if (mode.asserted) {
         EXPECT_GE(n, 4);
         EXPECT_LE(n, 6);
@@ -232,13 +231,13 @@ TEST(Box2DWorld, RobotPushesBoxHeadOn) {
   }
   const RobotBody r = w.robot();
   const BoxBody b = w.box();
-  std::printf("push: first contact step %d; after 100 steps robot x %.3f vx %.3f, box x %.3f "
-              "y %.2e yaw %.2e vx %.3f, gap centre-centre %.4f\n",
-              first_contact, static_cast<double>(r.x), static_cast<double>(r.vx),
-              static_cast<double>(b.x), static_cast<double>(b.y), static_cast<double>(b.yaw),
-              static_cast<double>(b.vx), static_cast<double>(b.x - r.x));
+  std::printf(
+      "push: first contact step %d; after 100 steps robot x %.3f vx %.3f, box x %.3f "
+      "y %.2e yaw %.2e vx %.3f, gap centre-centre %.4f\n",
+      first_contact, static_cast<double>(r.x), static_cast<double>(r.vx), static_cast<double>(b.x),
+      static_cast<double>(b.y), static_cast<double>(b.yaw), static_cast<double>(b.vx), static_cast<double>(b.x - r.x));
   EXPECT_GT(first_contact, 0);
-  EXPECT_GT(b.x, 0.5f);           // shoved well ahead
+  EXPECT_GT(b.x, 0.5f);  // shoved well ahead
   // robot right behind the box: nose face 0.15 + box face 0.2, less Box2D's <= 5 mm resting overlap
   EXPECT_NEAR(b.x - r.x, 0.35f, 6e-3);
   EXPECT_LT(std::abs(b.y), 0.02f);

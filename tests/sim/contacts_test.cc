@@ -27,15 +27,12 @@ void robot_substep(const RobotModel& rm, RobotBody& r, float u0, float u1) {
   const double bs = static_cast<double>(rm.slide_damping_ns_per_m);
   const double bh = static_cast<double>(rm.hinge_damping_nms_per_rad);
   const double th = static_cast<double>(r.yaw), s = std::sin(th), co = std::cos(th);
-  const double vx = static_cast<double>(r.vx), vy = static_cast<double>(r.vy),
-               w = static_cast<double>(r.wz);
+  const double vx = static_cast<double>(r.vx), vy = static_cast<double>(r.vy), w = static_cast<double>(r.wz);
   const double flim = static_cast<double>(rm.thrust_force_limit);
   const double tlim = static_cast<double>(rm.turn_force_limit);
-  const double force =
-      static_cast<double>(rm.thrust_gear) * std::clamp(static_cast<double>(u0), -flim, flim);
+  const double force = static_cast<double>(rm.thrust_gear) * std::clamp(static_cast<double>(u0), -flim, flim);
   const double tau = static_cast<double>(rm.turn_gear) *
-                     std::clamp(static_cast<double>(u1) - static_cast<double>(rm.turn_kv) * w,
-                                -tlim, tlim);
+                     std::clamp(static_cast<double>(u1) - static_cast<double>(rm.turn_kv) * w, -tlim, tlim);
   const double f0 = force * co - bs * vx + mc * w * w * co;
   const double f1 = force * s - bs * vy + mc * w * w * s;
   const double f2 = tau - bh * w;
@@ -76,8 +73,7 @@ struct World {
   }
   float max_depth() const {
     ContactPoint pts[kMaxContacts];
-    const int n = collect_contacts(rm, bm, robot, box, buttons, num_buttons, kButtonR, pts,
-                                   kMaxContacts);
+    const int n = collect_contacts(rm, bm, robot, box, buttons, num_buttons, kButtonR, pts, kMaxContacts);
     float d = -1.0f;
     for (int i = 0; i < n; ++i) d = std::max(d, pts[i].depth);
     return d;
@@ -125,8 +121,7 @@ TEST(ContactsTestBox, SlideStopsLikeMujoco) {
       EXPECT_GE(env_steps, 5);
       EXPECT_LE(env_steps, 7);
       if (yaw == 0.0f && dir == 0.0f) {
-        std::printf("[ measured ] slide 1 m/s: %.4f m in %d substeps (%d env steps)\n", along,
-                    substeps, env_steps);
+        std::printf("[ measured ] slide 1 m/s: %.4f m in %d substeps (%d env steps)\n", along, substeps, env_steps);
       }
     }
   }
@@ -147,8 +142,8 @@ TEST(ContactsTestBox, SpinStopsLikeMujoco) {
     EXPECT_GE(env_steps, 4);
     EXPECT_LE(env_steps, 6);
     EXPECT_LT(hypotf2(box.x, box.y), 1e-4f);
-    std::printf("[ measured ] spin %.0f rad/s: turned %.4f rad, %d substeps (%d env steps)\n", w0,
-                box.yaw - 0.4f, substeps, env_steps);
+    std::printf("[ measured ] spin %.0f rad/s: turned %.4f rad, %d substeps (%d env steps)\n", w0, box.yaw - 0.4f,
+                substeps, env_steps);
   }
 }
 
@@ -191,8 +186,8 @@ TEST(ContactsTestButton, HeadOnStopsAtTheNose) {
     touched = touched || (w.touched & 1u);
   }
   const float dist = w.buttons[0].x - w.robot.x;
-  std::printf("[ measured ] head-on: final centre distance %.5f, min %.5f, impact speed <= %.3f\n",
-              dist, min_dist, max_speed);
+  std::printf("[ measured ] head-on: final centre distance %.5f, min %.5f, impact speed <= %.3f\n", dist, min_dist,
+              max_speed);
   EXPECT_NEAR(dist, 0.25f, 0.002f);
   EXPECT_GT(min_dist, 0.25f - 2.0f * kContactSlopM);
   EXPECT_TRUE(touched);
@@ -282,9 +277,10 @@ TEST(ContactsTestBox, RobotPushesBoxHeadOn) {
     EXPECT_GT(gap, 0.3f);  // the box stays ahead
     EXPECT_LT(gap, 0.6f);
   }
-  std::printf("[ measured ] push: box x %.3f y %.4f yaw %.4f, robot x %.3f vx %.3f, box vx %.3f, "
-              "max depth %.5f\n",
-              w.box.x, w.box.y, w.box.yaw, w.robot.x, w.robot.vx, w.box.vx, max_depth);
+  std::printf(
+      "[ measured ] push: box x %.3f y %.4f yaw %.4f, robot x %.3f vx %.3f, box vx %.3f, "
+      "max depth %.5f\n",
+      w.box.x, w.box.y, w.box.yaw, w.robot.x, w.robot.vx, w.box.vx, max_depth);
   EXPECT_TRUE(contact);
   EXPECT_GT(w.box.x, 1.5f);  // 2 s of full thrust: the box is shoved well ahead
   EXPECT_LT(std::fabs(w.box.y), 0.05f);
@@ -298,13 +294,11 @@ TEST(ContactsTestBox, OffCentrePushSpinsTheBox) {
   World w;
   w.box = BoxBody{0.6f, 0.15f, 0.0f, 0, 0, 0};
   for (int s = 0; s < 50; ++s) w.env_step(1.0f, 0.0f);
-  std::printf("[ measured ] off-centre push: box (%.3f, %.3f) yaw %.3f after 50 steps\n", w.box.x,
-              w.box.y, w.box.yaw);
+  std::printf("[ measured ] off-centre push: box (%.3f, %.3f) yaw %.3f after 50 steps\n", w.box.x, w.box.y, w.box.yaw);
   EXPECT_GT(std::fabs(w.box.yaw), 0.3f);
 }
 
-void momentum(const RobotModel& rm, const BoxModel& bm, const RobotBody& r, const BoxBody& b,
-              double out[3]) {
+void momentum(const RobotModel& rm, const BoxModel& bm, const RobotBody& r, const BoxBody& b, double out[3]) {
   const double m = static_cast<double>(rm.mass_kg), mc = m * static_cast<double>(rm.com_offset_m);
   const double s = std::sin(static_cast<double>(r.yaw)), co = std::cos(static_cast<double>(r.yaw));
   const double w = static_cast<double>(r.wz);
@@ -332,9 +326,8 @@ TEST(ContactsTestBox, ImpulsesConserveMomentum) {
     const float boxyaw = 3.14159f * u(rng);
     // robot near the box's outer boundary, moving towards the box
     const float dist = 0.35f + 0.2f * u(rng);
-    RobotBody r{0.3f + dist * std::cos(ang), -0.2f + dist * std::sin(ang), 3.14159f * u(rng),
-                -1.2f * std::cos(ang) + 0.3f * u(rng), -1.2f * std::sin(ang) + 0.3f * u(rng),
-                3.0f * u(rng)};
+    RobotBody r{0.3f + dist * std::cos(ang),           -0.2f + dist * std::sin(ang),          3.14159f * u(rng),
+                -1.2f * std::cos(ang) + 0.3f * u(rng), -1.2f * std::sin(ang) + 0.3f * u(rng), 3.0f * u(rng)};
     BoxBody b{0.3f, -0.2f, boxyaw, 0.2f * u(rng), 0.2f * u(rng), u(rng)};
     ContactPoint pts[kMaxContacts];
     if (collect_contacts(rm, bm, r, b, nullptr, 0, kButtonR, pts, kMaxContacts) == 0) continue;
@@ -366,7 +359,7 @@ TEST(ContactsTestBox, ImpulsesConserveAngularMomentum) {
     const float ang = 3.14159f * u(rng);
     const float dist = 0.3f + 0.2f * u(rng);
     RobotBody r{0.3f + dist * std::cos(ang), -0.2f + dist * std::sin(ang), 3.14159f * u(rng),
-                -1.2f * std::cos(ang), -1.2f * std::sin(ang), 3.0f * u(rng)};
+                -1.2f * std::cos(ang),       -1.2f * std::sin(ang),        3.0f * u(rng)};
     BoxBody b{0.3f, -0.2f, 3.14159f * u(rng), 0, 0, 0};
     ContactPoint pts[kMaxContacts];
     const int n = collect_contacts(rm, bm, r, b, nullptr, 0, kButtonR, pts, kMaxContacts);
@@ -422,8 +415,7 @@ TEST(ContactsTest, BroadPhaseIsConservative) {
   const RobotModel rm;
   const BoxModel bm;
   std::mt19937 rng(12345);
-  std::uniform_real_distribution<float> pos(-1.0f, 1.0f), ang(-3.14159f, 3.14159f),
-      jit(-1.0f, 1.0f);
+  std::uniform_real_distribution<float> pos(-1.0f, 1.0f), ang(-3.14159f, 3.14159f), jit(-1.0f, 1.0f);
   int with_contact = 0, possible = 0;
   constexpr int kSamples = 200000;
   for (int k = 0; k < kSamples; ++k) {
@@ -448,8 +440,8 @@ TEST(ContactsTest, BroadPhaseIsConservative) {
       ASSERT_TRUE(maybe) << "missed contact at sample " << k;
     }
   }
-  std::printf("[ measured ] broad phase: %d of %d samples possible, %d with contacts\n", possible,
-              kSamples, with_contact);
+  std::printf("[ measured ] broad phase: %d of %d samples possible, %d with contacts\n", possible, kSamples,
+              with_contact);
   EXPECT_GT(with_contact, 10000);
 }
 
@@ -481,8 +473,7 @@ TEST(ContactsTest, NarrowPhaseGeometry) {
   const BoxBody b2{0.0f, 0.0f, 0.785398f, 0, 0, 0};
   const float corner = 0.3f * std::sqrt(2.0f);  // the column's outer corner, on the +y axis
   const Vec2 btn{0.0f, corner + 0.1f - 0.003f};
-  n = collect_contacts(rm, bm, RobotBody{5, 5, 0, 0, 0, 0}, b2, &btn, 1, kButtonR, pts,
-                       kMaxContacts);
+  n = collect_contacts(rm, bm, RobotBody{5, 5, 0, 0, 0, 0}, b2, &btn, 1, kButtonR, pts, kMaxContacts);
   ASSERT_GE(n, 1);
   EXPECT_EQ(pts[0].pair, ContactPair::box_button);
   EXPECT_NEAR(pts[0].ny, 1.0f, 1e-4f);
@@ -526,8 +517,8 @@ TEST(ContactsTest, BoxPinnedAgainstButton) {
     w.env_step(1.0f, 0.0f);
     max_depth = std::max(max_depth, w.max_depth());
   }
-  std::printf("[ measured ] pinned: box x %.4f, robot x %.4f vx %.4f, max depth %.5f\n", w.box.x,
-              w.robot.x, w.robot.vx, max_depth);
+  std::printf("[ measured ] pinned: box x %.4f, robot x %.4f vx %.4f, max depth %.5f\n", w.box.x, w.robot.x, w.robot.vx,
+              max_depth);
   EXPECT_NEAR(w.box.x, 0.7f, 3e-3f);
   EXPECT_LT(max_depth, 2.0f * kContactSlopM);
   EXPECT_LT(std::fabs(w.robot.vx), 0.01f);
@@ -565,8 +556,8 @@ TEST(ContactsTest, RandomScenesStayBounded) {
       ASSERT_TRUE(std::isfinite(w.box.x) && std::isfinite(w.robot.x) && std::isfinite(w.box.wz));
     }
   }
-  std::printf("[ measured ] random scenes: max depth %.5f, max box speed %.3f, max robot speed %.3f\n",
-              worst_depth, worst_box_speed, worst_robot_speed);
+  std::printf("[ measured ] random scenes: max depth %.5f, max box speed %.3f, max robot speed %.3f\n", worst_depth,
+              worst_box_speed, worst_robot_speed);
   EXPECT_LT(worst_depth, 5e-3f);
   EXPECT_LT(worst_robot_speed, 1.6f);
   EXPECT_LT(worst_box_speed, 4.0f);

@@ -47,8 +47,8 @@ Bins world_lidar(double rx, double ry, double yaw, std::initializer_list<Vec2> t
   const double c = std::cos(yaw), s = std::sin(yaw);
   for (const Vec2& t : targets) {
     const double dx = t.x - rx, dy = t.y - ry;
-    lidar_add_target(b.data(), kB, static_cast<float>(c * dx + s * dy), static_cast<float>(-s * dx + c * dy),
-                     range, true);
+    lidar_add_target(b.data(), kB, static_cast<float>(c * dx + s * dy), static_cast<float>(-s * dx + c * dy), range,
+                     true);
   }
   return b;
 }
@@ -162,8 +162,8 @@ TEST(LidarBins, TwoTargetsCombineByMax) {
   EXPECT_NEAR(b[3], 6.0f / 7.0f, kTol);
   // neighbouring bins: an alias value vs a direct value, max per bin
   Bins c{};
-  lidar_add_target(c.data(), kB, static_cast<float>(std::cos(5.9 * kW)), static_cast<float>(std::sin(5.9 * kW)),
-                   1.0f, true);  // dist 1 in range 1: 0
+  lidar_add_target(c.data(), kB, static_cast<float>(std::cos(5.9 * kW)), static_cast<float>(std::sin(5.9 * kW)), 1.0f,
+                   true);  // dist 1 in range 1: 0
   lidar_add_target(c.data(), kB, static_cast<float>(0.2 * std::cos(5.9 * kW)),
                    static_cast<float>(0.2 * std::sin(5.9 * kW)), 1.0f, true);  // s = 0.8, alpha 0.9
   lidar_add_target(c.data(), kB, static_cast<float>(0.5 * std::cos(6.5 * kW)),

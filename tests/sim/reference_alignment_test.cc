@@ -189,12 +189,12 @@ PushRun push_run(float box_y, int steps) {
 
 TEST(ReferenceAlignment, HeadOnPush) {
   const PushRun r = push_run(0.0f, 150);
-  std::printf("head-on push 150 steps: first box motion twin %d, Box2D %d; box twin (%.4f, %.4f, %.4f) "
-              "Box2D (%.4f, %.4f, %.4f); max |dx| %.4f m\n",
-              r.twin_contact_step, r.ref_contact_step, static_cast<double>(r.twin_box.x),
-              static_cast<double>(r.twin_box.y), static_cast<double>(r.twin_box.yaw),
-              static_cast<double>(r.ref_box.x), static_cast<double>(r.ref_box.y),
-              static_cast<double>(r.ref_box.yaw), r.max_dx);
+  std::printf(
+      "head-on push 150 steps: first box motion twin %d, Box2D %d; box twin (%.4f, %.4f, %.4f) "
+      "Box2D (%.4f, %.4f, %.4f); max |dx| %.4f m\n",
+      r.twin_contact_step, r.ref_contact_step, static_cast<double>(r.twin_box.x), static_cast<double>(r.twin_box.y),
+      static_cast<double>(r.twin_box.yaw), static_cast<double>(r.ref_box.x), static_cast<double>(r.ref_box.y),
+      static_cast<double>(r.ref_box.yaw), r.max_dx);
   // Measured: first contact at step 43 in both; box x 2.851 (twin) vs 2.850 (Box2D), max |dx| over
   // the run 1.4e-3 m: once robot and box move together their speed is set by thrust, slide damping
   // and the box's floor friction (the same in both), not by the contact model. Asserted 0.01 m
@@ -214,9 +214,8 @@ TEST(ReferenceAlignment, HeadOnPush) {
 TEST(ReferenceAlignment, OffCentrePushSpinsTheBoxAway) {
   const PushRun r = push_run(0.15f, 150);
   std::printf("off-centre push 150 steps: box twin (%.4f, %.4f, yaw %.4f) Box2D (%.4f, %.4f, yaw %.4f)\n",
-              static_cast<double>(r.twin_box.x), static_cast<double>(r.twin_box.y),
-              static_cast<double>(r.twin_box.yaw), static_cast<double>(r.ref_box.x),
-              static_cast<double>(r.ref_box.y), static_cast<double>(r.ref_box.yaw));
+              static_cast<double>(r.twin_box.x), static_cast<double>(r.twin_box.y), static_cast<double>(r.twin_box.yaw),
+              static_cast<double>(r.ref_box.x), static_cast<double>(r.ref_box.y), static_cast<double>(r.ref_box.yaw));
   // The push acts 0.15 m below the box centre, so the box turns counter-clockwise (yaw > 0) and
   // slides off to +y (SPEC §3.4: "spins the box away within ~50 steps"). Measured after 150
   // steps: yaw 1.725 (twin) vs 1.719 (Box2D), position (0.874, 0.363) vs (0.847, 0.363). Asserted:
@@ -251,8 +250,8 @@ TEST(ReferenceAlignment, RobotStopsAgainstButton) {
   const RobotBody tr{static_cast<float>(twin.x), static_cast<float>(twin.y), static_cast<float>(twin.yaw), 0, 0, 0};
   const bool twin_touch = robot_touches_button(p.robot_model, tr, twin.buttons[0], p.buttons_size_m);
   const bool ref_touch = (ref.touched_buttons() & 1u) != 0;
-  std::printf("button: origin-centre distance twin %.5f Box2D %.5f (SPEC 0.25); touched twin %d Box2D %d\n",
-              twin_d, ref_d, twin_touch ? 1 : 0, ref_touch ? 1 : 0);
+  std::printf("button: origin-centre distance twin %.5f Box2D %.5f (SPEC 0.25); touched twin %d Box2D %d\n", twin_d,
+              ref_d, twin_touch ? 1 : 0, ref_touch ? 1 : 0);
   // The nose face (0.15 ahead of the origin) meets the button circle (r 0.1): rest at 0.25 minus
   // the resting overlap each solver keeps, up to its slop: measured 0.2490 (twin, 1 mm slop) and
   // 0.2482 (Box2D, 5 mm b2_linearSlop); MuJoCo: 0.25 after a small rebound. Asserted 0.25 +- 0.005.

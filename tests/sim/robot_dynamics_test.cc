@@ -68,8 +68,8 @@ TEST(RobotDynamics, TerminalSpeedAndTimeConstant) {
   for (int s = 0; s < 25; ++s) step_physics(params, w, 1, 0);
   EXPECT_NEAR(w.vx, 0.927, 1e-3);  // SPEC §3.3: 0.927 m/s after 25 steps from rest
   for (int s = 0; s < 975; ++s) step_physics(params, w, 1, 0);
-  EXPECT_NEAR(w.vx, 1.5, 1e-4);   // terminal speed 30 |u0| capped at 1.5 m/s
-  EXPECT_NEAR(w.x, 29.2, 0.05);   // 29.2 m in 1000 steps at full thrust
+  EXPECT_NEAR(w.vx, 1.5, 1e-4);  // terminal speed 30 |u0| capped at 1.5 m/s
+  EXPECT_NEAR(w.x, 29.2, 0.05);  // 29.2 m in 1000 steps at full thrust
 }
 
 }  // namespace

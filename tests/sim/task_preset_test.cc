@@ -195,7 +195,8 @@ TEST(TaskPreset, MinimalPresetOverridesOnlyWhatItNames) {
 }
 
 TEST_F(TaskPresetFiles, UnknownKeyNamesFileLineAndKey) {
-  const std::string msg = error_of("unknown.toml", "task = \"goal\"\nnum_steps = 1000\n\n[rewards]\ngoal = 1.0\nbogus_weight = 2.0\n");
+  const std::string msg =
+      error_of("unknown.toml", "task = \"goal\"\nnum_steps = 1000\n\n[rewards]\ngoal = 1.0\nbogus_weight = 2.0\n");
   EXPECT_TRUE(contains(msg, "unknown.toml")) << msg;
   EXPECT_TRUE(contains(msg, ":6:")) << msg;
   EXPECT_TRUE(contains(msg, "rewards.bogus_weight")) << msg;

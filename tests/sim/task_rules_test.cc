@@ -216,12 +216,12 @@ TEST(TaskRulesGoal, RespawnKeepsKeepoutSumsToCurrentPositions) {
     EXPECT_LE(g.x, 2.0f - kg + 1e-5f);
     EXPECT_GE(g.y, -2.0f + kg - 1e-5f);
     EXPECT_LE(g.y, 2.0f - kg + 1e-5f);
-    EXPECT_GE(std::hypot(g.x - 0.6f, g.y - 0.4f), kg + 0.4f - 1e-5f);           // 0.705 robot
-    EXPECT_GE(std::hypot(g.x + 0.5f, g.y + 0.5f), kg + 0.2f - 1e-5f);           // 0.505 box
+    EXPECT_GE(std::hypot(g.x - 0.6f, g.y - 0.4f), kg + 0.4f - 1e-5f);  // 0.705 robot
+    EXPECT_GE(std::hypot(g.x + 0.5f, g.y + 0.5f), kg + 0.2f - 1e-5f);  // 0.505 box
     for (int b = 0; b < 4; ++b)
       EXPECT_GE(std::hypot(g.x - w.buttons[b].x, g.y - w.buttons[b].y), kg + 0.3f - 1e-5f);  // 0.605
     for (int k = 0; k < 24; ++k)
-      EXPECT_GE(std::hypot(g.x - w.hazards[k].x, g.y - w.hazards[k].y), kg + 0.18f - 1e-5f); // 0.485
+      EXPECT_GE(std::hypot(g.x - w.hazards[k].x, g.y - w.hazards[k].y), kg + 0.18f - 1e-5f);  // 0.485
     EXPECT_NEAR(w.last_dist_goal, std::hypot(g.x - 0.6f, g.y - 0.4f), 1e-5f);
     EXPECT_EQ(w.buttons_timer, 10);
     ASSERT_GE(w.goal_button, 0);
