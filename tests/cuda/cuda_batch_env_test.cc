@@ -21,8 +21,10 @@ namespace {
 
 using kernels::cuda::DeviceBuffer;
 
-struct HostOut {
-  explicit HostOut(int stride)
+// the step's output arrays, on the host (std::vector) or on the device (DeviceBuffer)
+template <template <class> class Buf>
+struct Outputs {
+  explicit Outputs(int stride)
       : obs(static_cast<size_t>(kObsDim) * static_cast<size_t>(stride)),
         terminal(obs.size()),
         reward(static_cast<size_t>(stride)),
@@ -30,22 +32,13 @@ struct HostOut {
         done(reward.size()),
         goal(reward.size()) {}
   StepOutput view() { return {obs.data(), reward.data(), cost.data(), done.data(), terminal.data(), goal.data()}; }
-  std::vector<float> obs, terminal, reward, cost;
-  std::vector<uint8_t> done, goal;
+  Buf<float> obs, terminal, reward, cost;
+  Buf<uint8_t> done, goal;
 };
-
-struct DevOut {
-  explicit DevOut(int stride)
-      : obs(static_cast<size_t>(kObsDim) * static_cast<size_t>(stride)),
-        terminal(obs.size()),
-        reward(static_cast<size_t>(stride)),
-        cost(reward.size()),
-        done(reward.size()),
-        goal(reward.size()) {}
-  StepOutput view() { return {obs.data(), reward.data(), cost.data(), done.data(), terminal.data(), goal.data()}; }
-  DeviceBuffer<float> obs, terminal, reward, cost;
-  DeviceBuffer<uint8_t> done, goal;
-};
+template <class T>
+using HostVector = std::vector<T>;
+using HostOut = Outputs<HostVector>;
+using DevOut = Outputs<DeviceBuffer>;
 
 // the actions of world w at step t (tests/sim/batch_env_test.cc's stream); saturated: u in {-1, 1}^2
 std::vector<float> actions_at(int n, int stride, int t, bool saturated) {
