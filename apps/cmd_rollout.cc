@@ -32,6 +32,9 @@ struct RolloutArgs {
   bool task_given = false;  // --task or --preset on the command line (else the checkpoint's task)
 };
 
+// the worlds written with --out: 0 .. recorded_worlds-1
+int recorded_worlds(const RolloutArgs& args) { return args.record_worlds > 0 ? args.record_worlds : args.worlds; }
+
 RolloutLoopOptions loop_options(const RolloutArgs& args, int threads) {
   RolloutLoopOptions o;
   o.worlds = args.worlds;
@@ -68,7 +71,7 @@ std::string config_json(const RolloutArgs& args, const sim::TaskParams& params, 
   j["seed"] = args.seed;
   j["compress"] = args.compress;
   j["flush_every"] = args.flush_every;
-  j["record_worlds"] = args.record_worlds > 0 ? args.record_worlds : args.worlds;
+  j["record_worlds"] = recorded_worlds(args);
   j["out"] = args.out;
   j["task_preset"] = sim::task_preset_text(params);
   return j.dump();
@@ -109,7 +112,7 @@ void run_rollout(const RolloutArgs& args) {
     o.overwrite = args.overwrite;
     o.compress = args.compress;
     o.flush_every = args.flush_every;
-    o.num_worlds = args.record_worlds > 0 ? args.record_worlds : args.worlds;
+    o.num_worlds = recorded_worlds(args);
     o.stride = (args.worlds + sim::kBlock - 1) / sim::kBlock * sim::kBlock;
     o.episode_length = params.num_steps;
     o.max_episodes = args.episodes;
