@@ -139,6 +139,71 @@ void BM_Box2DReset(benchmark::State& st) {
   st.SetItemsProcessed(st.iterations() * worlds);
 }
 
+// One whole episode, the same for every kind: every world from its reset layout through steps
+// 10 .. 1010 (the SPEC's 1000-step episode, its synchronized auto-reset at step 1000 included), with
+// fresh actions each step (counter RNG keyed by world and step, drawn before the timed region), so
+// fast, plain and Box2D step exactly the same trajectories' worth of work per world. This is the
+// figure to take ratios from; the BM_Fast/BM_Plain/BM_Box2D grids above time different windows.
+constexpr int kEpisodeWarmup = 10, kEpisodeSteps = 1000;
+
+std::vector<ir2l::AlignedVector<float>> episode_actions(int num_worlds, int stride) {
+  const auto s = static_cast<size_t>(stride);
+  std::vector<ir2l::AlignedVector<float>> a(kEpisodeWarmup + kEpisodeSteps, ir2l::AlignedVector<float>(2 * s, 0.0f));
+  for (int t = 0; t < kEpisodeWarmup + kEpisodeSteps; ++t)
+    for (int w = 0; w < num_worlds; ++w) {
+      ir2l::CounterRng rng(kSeed, static_cast<uint32_t>(w), static_cast<uint32_t>(kActionSets + t),
+                           ir2l::kStreamActions);
+      a[static_cast<size_t>(t)][static_cast<size_t>(w)] = rng.uniform(-1.0f, 1.0f);
+      a[static_cast<size_t>(t)][s + static_cast<size_t>(w)] = rng.uniform(-1.0f, 1.0f);
+    }
+  return a;
+}
+
+template <class Env>
+void run_episode(benchmark::State& st, Env& env, int num_worlds) {
+  Buffers buf(num_worlds, env.stride());
+  const auto actions = episode_actions(num_worlds, env.stride());
+  const sim::StepOutput out = buf.output();
+  for (auto _ : st) {
+    st.PauseTiming();
+    env.reset(buf.obs.data());
+    for (int t = 0; t < kEpisodeWarmup; ++t) env.step(actions[static_cast<size_t>(t)].data(), out);
+    st.ResumeTiming();
+    for (int t = kEpisodeWarmup; t < kEpisodeWarmup + kEpisodeSteps; ++t)
+      env.step(actions[static_cast<size_t>(t)].data(), out);
+    benchmark::DoNotOptimize(buf.obs.data());
+    benchmark::ClobberMemory();
+  }
+  st.SetItemsProcessed(st.iterations() * static_cast<int64_t>(kEpisodeSteps) * num_worlds);
+}
+
+void BM_EpisodeBatchEnv(benchmark::State& st, sim::StepMode mode) {
+  const sim::Task task = kTasks[st.range(0)];
+  const int worlds = static_cast<int>(st.range(1));
+  sim::BatchEnv env(sim::default_task_params(task), worlds, kSeed,
+                    sim::BatchEnvOptions{static_cast<int>(st.range(2)), mode});
+  st.SetLabel(sim::task_name(task));
+  run_episode(st, env, worlds);
+}
+void BM_EpisodeFast(benchmark::State& st) { BM_EpisodeBatchEnv(st, sim::StepMode::fast); }
+void BM_EpisodePlain(benchmark::State& st) { BM_EpisodeBatchEnv(st, sim::StepMode::plain); }
+
+void BM_EpisodeBox2D(benchmark::State& st) {
+  const sim::Task task = kTasks[st.range(0)];
+  const int worlds = static_cast<int>(st.range(1));
+  ir2l::sim::reference::ReferenceEnv env(sim::default_task_params(task), worlds, kSeed,
+                                         ir2l::sim::reference::ReferenceEnvOptions{static_cast<int>(st.range(2)), {}});
+  st.SetLabel(sim::task_name(task));
+  run_episode(st, env, worlds);
+}
+
+// fast and plain at the 16,384 worlds; Box2D at 1024 (each world is its own b2World, so its
+// steps/s does not depend on the batch; 16,384 Box2D worlds would take ~2 min per episode)
+void episode_args(benchmark::internal::Benchmark* b, int worlds) {
+  b->ArgNames({"task", "worlds", "threads"});
+  for (int64_t task = 0; task < 3; ++task) b->Args({task, worlds, 2});
+}
+
 void reset_args(benchmark::internal::Benchmark* b) {
   b->ArgNames({"task", "worlds", "threads"});
   for (int64_t task = 0; task < 3; ++task)
@@ -164,6 +229,16 @@ void box2d_args(benchmark::internal::Benchmark* b) {
 BENCHMARK(BM_Fast)->Apply(batch_args)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Plain)->Apply(batch_args)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Box2D)->Apply(box2d_args)->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(0.3);
+
+BENCHMARK(BM_EpisodeFast)->Apply([](auto* b) {
+                           episode_args(b, 16384);
+                         }) -> UseRealTime() -> Iterations(1) -> Repetitions(3) -> Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EpisodePlain)->Apply([](auto* b) {
+                            episode_args(b, 16384);
+                          }) -> UseRealTime() -> Iterations(1) -> Repetitions(3) -> Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EpisodeBox2D)->Apply([](auto* b) {
+                            episode_args(b, 1024);
+                          }) -> UseRealTime() -> Iterations(1) -> Repetitions(3) -> Unit(benchmark::kMillisecond);
 
 BENCHMARK(BM_BatchEnvReset)->Apply(reset_args)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Box2DReset)->Apply(reset_args)->UseRealTime()->Unit(benchmark::kMillisecond);
