@@ -5,14 +5,8 @@
 #include "kernels/simd.h"
 
 namespace ir2l::kernels {
-namespace {
-
-struct Coeffs {
-  float step_size, sqrt_bc2;
-};
-
-Coeffs coeffs(const AdamConfig& c, std::int64_t t, const char* fn, const float* p, const float* g, const float* m,
-              const float* v, std::size_t n) {
+AdamCoeffs adam_coeffs(const AdamConfig& c, std::int64_t t, const char* fn, const float* p, const float* g,
+                       const float* m, const float* v, std::size_t n) {
   require_ptr(p, fn, "params");
   require_ptr(g, fn, "grads");
   require_ptr(m, fn, "m");
@@ -24,10 +18,8 @@ Coeffs coeffs(const AdamConfig& c, std::int64_t t, const char* fn, const float* 
   return {static_cast<float>(c.lr / bc1), static_cast<float>(std::sqrt(bc2))};
 }
 
-}  // namespace
-
 void adam_step(const AdamConfig& c, std::int64_t t, float* p, const float* g, float* m, float* v, std::size_t n) {
-  const Coeffs k = coeffs(c, t, "adam_step", p, g, m, v, n);
+  const AdamCoeffs k = adam_coeffs(c, t, "adam_step", p, g, m, v, n);
   using namespace simd;
   const V b1 = vset1(c.beta1), b2 = vset1(c.beta2), ob1 = vset1(1.0f - c.beta1), ob2 = vset1(1.0f - c.beta2);
   const V eps = vset1(c.eps), ss = vset1(k.step_size), ib = vset1(k.sqrt_bc2);
@@ -51,7 +43,7 @@ void adam_step(const AdamConfig& c, std::int64_t t, float* p, const float* g, fl
 }
 
 void adam_step_plain(const AdamConfig& c, std::int64_t t, float* p, const float* g, float* m, float* v, std::size_t n) {
-  const Coeffs k = coeffs(c, t, "adam_step_plain", p, g, m, v, n);
+  const AdamCoeffs k = adam_coeffs(c, t, "adam_step_plain", p, g, m, v, n);
   for (std::size_t i = 0; i < n; ++i) {
     m[i] = c.beta1 * m[i] + (1.0f - c.beta1) * g[i];
     v[i] = c.beta2 * v[i] + (1.0f - c.beta2) * (g[i] * g[i]);

@@ -36,6 +36,13 @@ struct AdamConfig {
 // bias corrections computed in double (as Python does), element math in float.
 void adam_step(const AdamConfig& c, std::int64_t t, float* p, const float* g, float* m, float* v, std::size_t n);
 void adam_step_plain(const AdamConfig& c, std::int64_t t, float* p, const float* g, float* m, float* v, std::size_t n);
+// the step's scalars, lr / (1−β1^t) and sqrt(1−β2^t), after checking the arguments (throws
+// std::invalid_argument naming `fn`); shared by the CPU kernels and the CUDA twin
+struct AdamCoeffs {
+  float step_size, sqrt_bc2;
+};
+AdamCoeffs adam_coeffs(const AdamConfig& c, std::int64_t t, const char* fn, const float* p, const float* g,
+                       const float* m, const float* v, std::size_t n);
 
 // state for one flat parameter buffer
 class Adam {

@@ -8,9 +8,8 @@
 #include "kernels/reduce.h"
 
 namespace ir2l::kernels {
-namespace {
 
-void check_inputs(const char* fn, const PpoConfig& c, const PpoInputs& in) {
+void check_ppo_inputs(const char* fn, const PpoConfig& c, const PpoInputs& in) {
   require_positive(in.B, fn, "B (batch)");
   require_ptr(in.logp_new, fn, "logp_new");
   require_ptr(in.logp_old, fn, "logp_old");
@@ -20,6 +19,8 @@ void check_inputs(const char* fn, const PpoConfig& c, const PpoInputs& in) {
   require_ptr(in.ret, fn, "ret");
   require(c.clip > 0.0f, fn, "clip must be > 0");
 }
+
+namespace {
 
 // per-sample terms; shared by both twins (float math in the fast one, double in the plain one)
 template <class T>
@@ -77,7 +78,7 @@ PpoLoss finish(const PpoConfig& c, const PpoInputs& in, double surr, double vl, 
 }  // namespace
 
 PpoLoss ppo_loss(const PpoConfig& c, const PpoInputs& in, float* dlogp, float* dvalue) {
-  check_inputs("ppo_loss", c, in);
+  check_ppo_inputs("ppo_loss", c, in);
   const std::size_t n = static_cast<std::size_t>(in.B);
   const float invB = 1.0f / static_cast<float>(in.B);
   double sums[4] = {0, 0, 0, 0};
@@ -106,7 +107,7 @@ PpoLoss ppo_loss(const PpoConfig& c, const PpoInputs& in, float* dlogp, float* d
 }
 
 PpoLoss ppo_loss_plain(const PpoConfig& c, const PpoInputs& in, float* dlogp, float* dvalue) {
-  check_inputs("ppo_loss_plain", c, in);
+  check_ppo_inputs("ppo_loss_plain", c, in);
   const double invB = 1.0 / in.B;
   double surr = 0, vl = 0, clipped = 0, kl = 0;
   for (std::size_t i = 0; i < static_cast<std::size_t>(in.B); ++i) {

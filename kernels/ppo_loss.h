@@ -39,6 +39,8 @@ struct PpoLoss {
 // writes dL/dlogp_new[B] and dL/dV[B] (either may be null to skip)
 PpoLoss ppo_loss(const PpoConfig& c, const PpoInputs& in, float* dlogp, float* dvalue);
 PpoLoss ppo_loss_plain(const PpoConfig& c, const PpoInputs& in, float* dlogp, float* dvalue);
+// the argument checks of both (and of the CUDA twin): throws std::invalid_argument naming `fn`
+void check_ppo_inputs(const char* fn, const PpoConfig& c, const PpoInputs& in);
 
 // the entropy bonus's gradient w.r.t. each log-std entry: −c_H (dH/dlogstd_j = 1); added to dlogstd
 void ppo_add_entropy_grad(const PpoConfig& c, float* dlogstd, int A);

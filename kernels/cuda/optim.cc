@@ -11,17 +11,8 @@ namespace ir2l::kernels::cuda {
 
 void adam_step(Blas& blas, const AdamConfig& c, std::int64_t t, float* p, const float* g, float* m, float* v,
                std::size_t n) {
-  const char* fn = "cuda::adam_step";
-  require_ptr(p, fn, "params");
-  require_ptr(g, fn, "grads");
-  require_ptr(m, fn, "m");
-  require_ptr(v, fn, "v");
-  require_positive(static_cast<std::int64_t>(n), fn, "n");
-  require(t >= 1, fn, "step t must be >= 1");
-  const double bc1 = 1.0 - std::pow(static_cast<double>(c.beta1), static_cast<double>(t));
-  const double bc2 = 1.0 - std::pow(static_cast<double>(c.beta2), static_cast<double>(t));
-  launch::adam(p, g, m, v, n, c.beta1, c.beta2, c.eps, static_cast<float>(c.lr / bc1),
-               static_cast<float>(std::sqrt(bc2)), blas.stream());
+  const AdamCoeffs k = adam_coeffs(c, t, "cuda::adam_step", p, g, m, v, n);
+  launch::adam(p, g, m, v, n, c.beta1, c.beta2, c.eps, k.step_size, k.sqrt_bc2, blas.stream());
 }
 
 double sum_squares(Blas& blas, const float* x, std::size_t n) {

@@ -8,15 +8,7 @@
 namespace ir2l::kernels::cuda {
 
 PpoLoss ppo_loss(Blas& blas, const PpoConfig& c, const PpoInputs& in, float* dlogp, float* dvalue) {
-  const char* fn = "cuda::ppo_loss";
-  require_positive(in.B, fn, "B (batch)");
-  require_ptr(in.logp_new, fn, "logp_new");
-  require_ptr(in.logp_old, fn, "logp_old");
-  require_ptr(in.adv, fn, "adv");
-  require_ptr(in.value, fn, "value");
-  require_ptr(in.value_old, fn, "value_old");
-  require_ptr(in.ret, fn, "ret");
-  require(c.clip > 0.0f, fn, "clip must be > 0");
+  check_ppo_inputs("cuda::ppo_loss", c, in);
   const launch::PpoArgs a{c.clip,      c.value_coef, c.clipped_value, in.B,         in.logp_new,
                           in.logp_old, in.adv,       in.value,        in.value_old, in.ret};
   const int blocks = launch::ppo_blocks(in.B);
