@@ -13,16 +13,16 @@ namespace {
 
 constexpr float kHalfLog2Pi = 0.918938533204672742f;  // ½ ln(2π)
 
-void check_head(const char* fn, const float* mean, int ldm, const float* logstd, const float* actions, int lda, int A,
-                int N) {
+}  // namespace
+
+void check_gaussian_head(const char* fn, const float* mean, int ldm, const float* logstd, const float* actions, int lda,
+                         int A, int N) {
   require_positive(A, fn, "A (action dims)");
   require_positive(N, fn, "N (samples)");
   require_matrix(mean, A, N, ldm, fn, "mean");
   require_ptr(logstd, fn, "logstd");
   require_matrix(actions, A, N, lda, fn, "actions");
 }
-
-}  // namespace
 
 void gaussian_noise(const NoiseKey& key, std::uint32_t sample, int A, float* eps) {
   CounterRng rng(key.seed, sample, key.step, key.stream);
@@ -57,7 +57,7 @@ void gaussian_sample(const float* mean, int ldm, const float* logstd, int A, int
 
 void gaussian_log_prob(const float* mean, int ldm, const float* logstd, const float* actions, int lda, int A, int N,
                        float* logp) {
-  check_head("gaussian_log_prob", mean, ldm, logstd, actions, lda, A, N);
+  check_gaussian_head("gaussian_log_prob", mean, ldm, logstd, actions, lda, A, N);
   require_ptr(logp, "gaussian_log_prob", "logp");
   float c = 0.0f;
   for (int j = 0; j < A; ++j) c += logstd[j] + kHalfLog2Pi;
@@ -76,7 +76,7 @@ void gaussian_log_prob(const float* mean, int ldm, const float* logstd, const fl
 
 void gaussian_log_prob_plain(const float* mean, int ldm, const float* logstd, const float* actions, int lda, int A,
                              int N, float* logp) {
-  check_head("gaussian_log_prob_plain", mean, ldm, logstd, actions, lda, A, N);
+  check_gaussian_head("gaussian_log_prob_plain", mean, ldm, logstd, actions, lda, A, N);
   require_ptr(logp, "gaussian_log_prob_plain", "logp");
   for (int n = 0; n < N; ++n) {
     double s = 0.0;
@@ -101,7 +101,7 @@ float gaussian_entropy(const float* logstd, int A) {
 void gaussian_log_prob_backward(const float* mean, int ldm, const float* logstd, const float* actions, int lda, int A,
                                 int N, const float* dlogp, float* dmean, int ldd, float* dlogstd, bool accumulate) {
   const char* fn = "gaussian_log_prob_backward";
-  check_head(fn, mean, ldm, logstd, actions, lda, A, N);
+  check_gaussian_head(fn, mean, ldm, logstd, actions, lda, A, N);
   require_ptr(dlogp, fn, "dlogp");
   require_matrix(dmean, A, N, ldd, fn, "dmean");
   require_ptr(dlogstd, fn, "dlogstd");
@@ -129,7 +129,7 @@ void gaussian_log_prob_backward_plain(const float* mean, int ldm, const float* l
                                       int A, int N, const float* dlogp, float* dmean, int ldd, float* dlogstd,
                                       bool accumulate) {
   const char* fn = "gaussian_log_prob_backward_plain";
-  check_head(fn, mean, ldm, logstd, actions, lda, A, N);
+  check_gaussian_head(fn, mean, ldm, logstd, actions, lda, A, N);
   require_ptr(dlogp, fn, "dlogp");
   require_matrix(dmean, A, N, ldd, fn, "dmean");
   require_ptr(dlogstd, fn, "dlogstd");

@@ -22,6 +22,10 @@ void gaussian_sample(const float* mean, int ldm, const float* logstd, int A, int
 void gaussian_noise(const NoiseKey& key, std::uint32_t sample, int A, float* eps);
 
 // logp[n] = Σ_j −(a−μ)²/(2σ²) − logstd_j − ½ln(2π)
+// the argument checks of the log-prob kernels (and of their CUDA twins): throws
+// std::invalid_argument naming `fn`
+void check_gaussian_head(const char* fn, const float* mean, int ldm, const float* logstd, const float* actions, int lda,
+                         int A, int N);
 void gaussian_log_prob(const float* mean, int ldm, const float* logstd, const float* actions, int lda, int A, int N,
                        float* logp);
 void gaussian_log_prob_plain(const float* mean, int ldm, const float* logstd, const float* actions, int lda, int A,

@@ -2,24 +2,13 @@
 #include "kernels/check.h"
 #include "kernels/cuda/kernels.h"
 #include "kernels/cuda/launch.h"
+#include "kernels/gaussian_head.h"
 
 namespace ir2l::kernels::cuda {
-namespace {
-
-void check_head(const char* fn, const float* mean, int ldm, const float* logstd, const float* actions, int lda, int A,
-                int N) {
-  require_positive(A, fn, "A (action dims)");
-  require_positive(N, fn, "N (samples)");
-  require_matrix(mean, A, N, ldm, fn, "mean");
-  require_ptr(logstd, fn, "logstd");
-  require_matrix(actions, A, N, lda, fn, "actions");
-}
-
-}  // namespace
 
 void gaussian_log_prob(Blas& blas, const float* mean, int ldm, const float* logstd, const float* actions, int lda,
                        int A, int N, float* logp) {
-  check_head("cuda::gaussian_log_prob", mean, ldm, logstd, actions, lda, A, N);
+  check_gaussian_head("cuda::gaussian_log_prob", mean, ldm, logstd, actions, lda, A, N);
   require_ptr(logp, "cuda::gaussian_log_prob", "logp");
   launch::gaussian_log_prob(mean, ldm, logstd, actions, lda, A, N, logp, blas.stream());
 }
@@ -28,7 +17,7 @@ void gaussian_log_prob_backward(Blas& blas, const float* mean, int ldm, const fl
                                 int lda, int A, int N, const float* dlogp, float* dmean, int ldd, float* dlogstd,
                                 bool accumulate) {
   const char* fn = "cuda::gaussian_log_prob_backward";
-  check_head(fn, mean, ldm, logstd, actions, lda, A, N);
+  check_gaussian_head(fn, mean, ldm, logstd, actions, lda, A, N);
   require_ptr(dlogp, fn, "dlogp");
   require_matrix(dmean, A, N, ldd, fn, "dmean");
   require_ptr(dlogstd, fn, "dlogstd");
