@@ -16,6 +16,7 @@
 #include <thread>
 #include <vector>
 
+#include "git_revision.h"  // generated at build time (cmake/GitRevision.cmake)
 #include "apps/commands.h"
 #include "apps/rollout_loop.h"
 #include "common/atomic_file.h"

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <memory>
 
+#include "git_revision.h"  // generated at build time (cmake/GitRevision.cmake)
 #include "apps/commands.h"
 #include "apps/pipeline_plots.h"
 #include "apps/run_recorder.h"

@@ -4,6 +4,7 @@
 #include <memory>
 #include <sstream>
 
+#include "git_revision.h"  // generated at build time (cmake/GitRevision.cmake)
 #include "apps/commands.h"
 #include "apps/run_recorder.h"
 #include "rl/trainer.h"

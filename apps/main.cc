@@ -2,6 +2,7 @@
 #include <cstdlib>
 #include <iostream>
 
+#include "git_revision.h"  // generated at build time (cmake/GitRevision.cmake)
 #include "apps/commands.h"
 #include "sim/task_preset.h"
 

@@ -26,9 +26,3 @@ if(IR2L_SANITIZE)
   target_compile_definitions(ir2l_flags INTERFACE IR2L_SANITIZE=1)
 endif()
 
-# the git revision, recorded in run folders and HDF5 files
-execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-  OUTPUT_VARIABLE IR2L_GIT_REVISION OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT IR2L_GIT_REVISION)
-  set(IR2L_GIT_REVISION "unknown")
-endif()
