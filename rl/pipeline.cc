@@ -11,6 +11,7 @@
 
 #include "common/atomic_file.h"
 #include "rl/job_pool.h"
+#include "rl/overall_progress.h"
 #include "rl/trainer.h"
 
 #ifndef IR2L_SOURCE_DIR
@@ -120,20 +121,34 @@ class Preset {
   toml::table t_;
 };
 
-void run_jobs(std::vector<Job>& jobs, int workers, const PipelineOptions& opt) {
+double run_samples(const TrainConfig& c) {
+  return static_cast<double>(c.updates) * static_cast<double>(c.worlds) * static_cast<double>(c.steps_per_update);
+}
+
+void run_jobs(std::vector<Job>& jobs, int workers, const PipelineOptions& opt,
+              std::chrono::steady_clock::time_point t0) {
+  std::vector<double> samples;
+  for (const Job& j : jobs) samples.push_back(run_samples(j.cfg));
+  OverallProgress progress(std::move(samples));
   std::vector<PoolJob> pool;
-  for (Job& j : jobs)
-    pool.push_back({j.name,
-                    j.deps,
-                    [&j, &opt] {
-                      std::unique_ptr<TrainObserver> observer;
-                      if (opt.observer_factory && !fs::exists(fs::path(j.dir) / "final_eval.json"))
-                        observer = opt.observer_factory(j.dir);
-                      if (train_or_resume(j.cfg, j.dir, j.name, opt.git_revision, observer.get()))
-                        std::printf("[%s] reusing the finished run in %s\n", j.name.c_str(), j.dir.c_str());
-                      j.final_eval = nlohmann::json::parse(read_all((fs::path(j.dir) / "final_eval.json").string()));
-                    },
-                    {}});
+  for (std::size_t i = 0; i < jobs.size(); ++i) {
+    Job& j = jobs[i];
+    pool.push_back(
+        {j.name,
+         j.deps,
+         [&j, &opt, &progress, i, t0] {
+           std::unique_ptr<TrainObserver> observer;
+           if (opt.observer_factory && !fs::exists(fs::path(j.dir) / "final_eval.json"))
+             observer = opt.observer_factory(j.dir);
+           const bool reused = train_or_resume(j.cfg, j.dir, j.name, opt.git_revision, observer.get());
+           if (reused) std::printf("[%s] reusing the finished run in %s\n", j.name.c_str(), j.dir.c_str());
+           j.final_eval = nlohmann::json::parse(read_all((fs::path(j.dir) / "final_eval.json").string()));
+           const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+           std::printf("[pipeline] %s\n", progress.done(static_cast<int>(i), j.name, !reused, elapsed).c_str());
+           std::fflush(stdout);
+         },
+         {}});
+  }
   run_job_pool(pool, workers, "run");
 }
 
@@ -268,10 +283,12 @@ std::vector<PipelineRun> run_pipeline(const PipelineOptions& opt) {
     f.stream() << "# preset " << preset_path << "\n" << read_all(preset_path);
     f.commit();
   }
-  std::printf("pipeline %s: %zu runs, %d parallel jobs, out %s\n", preset_path.c_str(), jobs.size(), preset.jobs,
-              opt.out_dir.c_str());
+  double total_samples = 0;
+  for (const Job& j : jobs) total_samples += run_samples(j.cfg);
+  std::printf("pipeline %s: %zu runs, %.3g env samples in all, %d parallel jobs, out %s\n", preset_path.c_str(),
+              jobs.size(), total_samples, preset.jobs, opt.out_dir.c_str());
   std::fflush(stdout);
-  run_jobs(jobs, preset.jobs, opt);
+  run_jobs(jobs, preset.jobs, opt, t0);
 
   // summary.json
   nlohmann::json summary;

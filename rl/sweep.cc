@@ -18,6 +18,7 @@
 #include "common/atomic_file.h"
 #include "rl/job_pool.h"
 #include "rl/evaluate.h"
+#include "rl/overall_progress.h"
 #include "rl/pipeline.h"
 #include "rl/train_config.h"
 #include "rl/trainer.h"
@@ -444,8 +445,12 @@ std::string csv_text(const fs::path& dir, const json& doc) {
 }
 
 // a shared stage (phase1, baseline): reused when finished, resumed from its checkpoint, else fresh
-void run_stage(const TrainConfig& cfg, const fs::path& dir, const std::string& label, const std::string& git) {
-  train_or_resume(cfg, dir.string(), label, git);
+bool run_stage(const TrainConfig& cfg, const fs::path& dir, const std::string& label, const std::string& git) {
+  return train_or_resume(cfg, dir.string(), label, git);
+}
+
+double run_samples(const TrainConfig& c) {
+  return static_cast<double>(c.updates) * static_cast<double>(c.worlds) * static_cast<double>(c.steps_per_update);
 }
 
 bool is_empty_dir(const fs::path& p) {
@@ -695,18 +700,26 @@ void SweepSession::prepare(const std::string& workers) {
 
 const std::vector<SweepSession::Job>& SweepSession::jobs() const { return impl_->jobs; }
 
-void SweepSession::run_job(const std::string& name) const {
+double SweepSession::job_samples(const std::string& name) const {
+  const Impl& s = *impl_;
+  if (name == "phase1") return run_samples(phase1_config(s.preset, s.out));
+  const std::string base = "baseline/seed";
+  if (name.rfind(base, 0) == 0)
+    return run_samples(transfer_config(s.preset, std::stoull(name.substr(base.size())), "", s.opt.target));
+  const SweepTrial* t = s.trial(name);
+  if (!t) throw ConfigError("sweep: no job '" + name + "' in this sweep");
+  return run_samples(phase2_config(s.preset, s.out, *t)) +
+         run_samples(transfer_config(s.preset, t->seed, "", s.opt.target));
+}
+
+bool SweepSession::run_job(const std::string& name) const {
   const Impl& s = *impl_;
   const std::string& git = s.opt.git_revision;
-  if (name == "phase1") {
-    run_stage(phase1_config(s.preset, s.out), s.out / "phase1", "phase1", git);
-    return;
-  }
+  if (name == "phase1") return run_stage(phase1_config(s.preset, s.out), s.out / "phase1", "phase1", git);
   const std::string base = "baseline/seed";
   if (name.rfind(base, 0) == 0) {
     const std::uint64_t k = std::stoull(name.substr(base.size()));
-    run_stage(transfer_config(s.preset, k, "", s.opt.target), s.out / name, name, git);
-    return;
+    return run_stage(transfer_config(s.preset, k, "", s.opt.target), s.out / name, name, git);
   }
   const SweepTrial* t = s.trial(name);
   if (!t) throw ConfigError("sweep: no job '" + name + "' in this sweep");
@@ -740,6 +753,7 @@ void SweepSession::run_job(const std::string& name) const {
                        {"wall_s", tr.wall + p2.wall},
                        {"sweep_wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count()}};
   write_atomic(td / "trial.json", marker.dump(2) + "\n");  // the marker: written last
+  return false;
 }
 
 void SweepSession::write_table() {
@@ -788,15 +802,25 @@ SweepReport run_sweep(const SweepOptions& opt) {
   }
   session.prepare(std::to_string(workers) + " jobs x " + std::to_string(tpt) + " threads");
   std::vector<PoolJob> pool;
+  std::vector<double> samples;
+  for (const SweepSession::Job& j : session.jobs()) samples.push_back(session.job_samples(j.name));
+  OverallProgress progress(std::move(samples));
+  const auto t0 = std::chrono::steady_clock::now();
   int phase1 = -1;
   for (const SweepSession::Job& j : session.jobs()) {
     if (j.name == "phase1") phase1 = static_cast<int>(pool.size());
     std::vector<int> deps;
     if (j.after_phase1 && phase1 >= 0) deps.push_back(phase1);
+    const int index = static_cast<int>(pool.size());
     pool.push_back({j.name, deps,
-                    [&session, name = j.name] {
-                      session.run_job(name);
+                    [&session, &progress, &opt, t0, index, name = j.name] {
+                      const bool reused = session.run_job(name);
                       session.job_done(name);
+                      const double elapsed =
+                          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+                      const std::string line = progress.done(index, name, !reused, elapsed);
+                      if (!opt.quiet) std::printf("[sweep] %s\n", line.c_str());
+                      std::fflush(stdout);
                     },
                     ""});
   }

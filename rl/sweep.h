@@ -89,8 +89,12 @@ class SweepSession {
   };
   const std::vector<Job>& jobs() const;  // after prepare: Phase 1, the baselines, the pending trials
   // runs one job: Phase 1 or a baseline reused / resumed / trained; a trial redone from scratch, its
-  // marker (trial.json) written last, atomically. Throws on failure. Needs no prepare().
-  void run_job(const std::string& name) const;
+  // marker (trial.json) written last, atomically. Throws on failure. Needs no prepare(). Returns
+  // true when the job was a finished run reused as it was.
+  bool run_job(const std::string& name) const;
+  // the env samples the job trains (updates x worlds x steps per update, Phase 2 + transfer for a
+  // trial): the weights of the overall ETA
+  double job_samples(const std::string& name) const;
   // the scheduler's bookkeeping once a job has finished (thread-safe): a trial is counted, the table
   // rewritten and its line printed
   void job_done(const std::string& name);

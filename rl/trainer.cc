@@ -11,6 +11,7 @@
 #include "common/atomic_file.h"
 #include "rl/checkpoint.h"
 #include "rl/composition.h"
+#include "rl/overall_progress.h"
 #include "rl/ppo_update.h"
 #include "rl/progress_log.h"
 #include "rl/rollout.h"
@@ -43,17 +44,6 @@ void write_text(const std::string& path, const std::string& text) {
   AtomicFile f(path, true);
   f.stream() << text;
   f.commit();
-}
-
-std::string format_duration(double s) {
-  char b[32];
-  if (s >= 3600)
-    std::snprintf(b, sizeof b, "%dh%02dm", static_cast<int>(s / 3600), static_cast<int>(s / 60) % 60);
-  else if (s >= 60)
-    std::snprintf(b, sizeof b, "%dm%02ds", static_cast<int>(s / 60), static_cast<int>(s) % 60);
-  else
-    std::snprintf(b, sizeof b, "%.0fs", s);
-  return b;
 }
 
 bool looks_like_run(const fs::path& d) {
