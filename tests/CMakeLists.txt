@@ -16,3 +16,9 @@ if(IR2L_CLANG_FORMAT)
   add_test(NAME format COMMAND ${PROJECT_SOURCE_DIR}/scripts/format.sh --check)
   set_tests_properties(format PROPERTIES ENVIRONMENT "CLANG_FORMAT=${IR2L_CLANG_FORMAT}" SKIP_RETURN_CODE 77)
 endif()
+
+# the build-time git revision (cmake/GitRevision.cmake) on throw-away repositories: skipped (77)
+# without git
+add_test(NAME git_revision COMMAND ${PROJECT_SOURCE_DIR}/tests/cmake/git_revision_test.sh ${CMAKE_COMMAND}
+                                   ${PROJECT_SOURCE_DIR}/cmake/GitRevision.cmake)
+set_tests_properties(git_revision PROPERTIES SKIP_RETURN_CODE 77)
