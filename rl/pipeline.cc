@@ -121,14 +121,10 @@ class Preset {
   toml::table t_;
 };
 
-double run_samples(const TrainConfig& c) {
-  return static_cast<double>(c.updates) * static_cast<double>(c.worlds) * static_cast<double>(c.steps_per_update);
-}
-
 void run_jobs(std::vector<Job>& jobs, int workers, const PipelineOptions& opt,
               std::chrono::steady_clock::time_point t0) {
   std::vector<double> samples;
-  for (const Job& j : jobs) samples.push_back(run_samples(j.cfg));
+  for (const Job& j : jobs) samples.push_back(j.cfg.total_samples());
   OverallProgress progress(std::move(samples));
   std::vector<PoolJob> pool;
   for (std::size_t i = 0; i < jobs.size(); ++i) {
@@ -284,7 +280,7 @@ std::vector<PipelineRun> run_pipeline(const PipelineOptions& opt) {
     f.commit();
   }
   double total_samples = 0;
-  for (const Job& j : jobs) total_samples += run_samples(j.cfg);
+  for (const Job& j : jobs) total_samples += j.cfg.total_samples();
   std::printf("pipeline %s: %zu runs, %.3g env samples in all, %d parallel jobs, out %s\n", preset_path.c_str(),
               jobs.size(), total_samples, preset.jobs, opt.out_dir.c_str());
   std::fflush(stdout);

@@ -449,10 +449,6 @@ bool run_stage(const TrainConfig& cfg, const fs::path& dir, const std::string& l
   return train_or_resume(cfg, dir.string(), label, git);
 }
 
-double run_samples(const TrainConfig& c) {
-  return static_cast<double>(c.updates) * static_cast<double>(c.worlds) * static_cast<double>(c.steps_per_update);
-}
-
 bool is_empty_dir(const fs::path& p) {
   std::error_code ec;
   return !fs::exists(p, ec) || (fs::is_directory(p, ec) && fs::is_empty(p, ec));
@@ -702,14 +698,14 @@ const std::vector<SweepSession::Job>& SweepSession::jobs() const { return impl_-
 
 double SweepSession::job_samples(const std::string& name) const {
   const Impl& s = *impl_;
-  if (name == "phase1") return run_samples(phase1_config(s.preset, s.out));
+  if (name == "phase1") return phase1_config(s.preset, s.out).total_samples();
   const std::string base = "baseline/seed";
   if (name.rfind(base, 0) == 0)
-    return run_samples(transfer_config(s.preset, std::stoull(name.substr(base.size())), "", s.opt.target));
+    return transfer_config(s.preset, std::stoull(name.substr(base.size())), "", s.opt.target).total_samples();
   const SweepTrial* t = s.trial(name);
   if (!t) throw ConfigError("sweep: no job '" + name + "' in this sweep");
-  return run_samples(phase2_config(s.preset, s.out, *t)) +
-         run_samples(transfer_config(s.preset, t->seed, "", s.opt.target));
+  return phase2_config(s.preset, s.out, *t).total_samples() +
+         transfer_config(s.preset, t->seed, "", s.opt.target).total_samples();
 }
 
 bool SweepSession::run_job(const std::string& name) const {

@@ -86,6 +86,10 @@ struct TrainConfig {
   InstinctConfig instinct;
 
   bool trains_instinct() const { return phase == "instinct"; }
+  // env samples the run trains on: updates x worlds x steps per update
+  double total_samples() const {
+    return static_cast<double>(updates) * static_cast<double>(worlds) * static_cast<double>(steps_per_update);
+  }
 };
 
 struct ConfigKey {
