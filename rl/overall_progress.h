@@ -23,7 +23,7 @@ class OverallProgress {
   // run `index` finished at `elapsed_s` since the start; `trained` is false for a run that was
   // finished before this process started (reused: it counts as done but says nothing about the
   // rate). Returns the status line, e.g.
-  // "run 5/63 done (phase2) | 4.32e+06 of 2.02e+10 env samples (0.0 %) | elapsed 12m04s | ETA 93h10m"
+  // "run 4/21 done (phase2) | 1.6e+05 of 7.04e+05 env samples (22.7 %) | elapsed 2s | ETA 6s"
   std::string done(int index, const std::string& name, bool trained, double elapsed_s);
 
  private:

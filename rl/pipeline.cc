@@ -121,11 +121,9 @@ class Preset {
   toml::table t_;
 };
 
-void run_jobs(std::vector<Job>& jobs, int workers, const PipelineOptions& opt,
+// progress: one entry per job, in order
+void run_jobs(std::vector<Job>& jobs, int workers, const PipelineOptions& opt, OverallProgress& progress,
               std::chrono::steady_clock::time_point t0) {
-  std::vector<double> samples;
-  for (const Job& j : jobs) samples.push_back(j.cfg.total_samples());
-  OverallProgress progress(std::move(samples));
   std::vector<PoolJob> pool;
   for (std::size_t i = 0; i < jobs.size(); ++i) {
     Job& j = jobs[i];
@@ -279,12 +277,13 @@ std::vector<PipelineRun> run_pipeline(const PipelineOptions& opt) {
     f.stream() << "# preset " << preset_path << "\n" << read_all(preset_path);
     f.commit();
   }
-  double total_samples = 0;
-  for (const Job& j : jobs) total_samples += j.cfg.total_samples();
+  std::vector<double> samples;
+  for (const Job& j : jobs) samples.push_back(j.cfg.total_samples());
+  OverallProgress progress(std::move(samples));
   std::printf("pipeline %s: %zu runs, %.3g env samples in all, %d parallel jobs, out %s\n", preset_path.c_str(),
-              jobs.size(), total_samples, preset.jobs, opt.out_dir.c_str());
+              jobs.size(), progress.total_samples(), preset.jobs, opt.out_dir.c_str());
   std::fflush(stdout);
-  run_jobs(jobs, preset.jobs, opt, t0);
+  run_jobs(jobs, preset.jobs, opt, progress, t0);
 
   // summary.json
   nlohmann::json summary;
