@@ -98,18 +98,16 @@ RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task
   RolloutStats st;
 
   // the towers' weights packed once for the whole rollout (parameters do not change during it)
+  // (the trained net's critic is not in the step loop: V(s_t) is computed for all T + 1 columns at
+  // once after it, see the end of this function)
   const kernels::PackedTower pk_policy_actor(policy.actor);
-  kernels::PackedTower pk_policy_critic, pk_instinct_actor, pk_instinct_critic;
-  if (!train_instinct) pk_policy_critic.pack(policy.critic);
-  if (with_instinct) {
-    pk_instinct_actor.pack(agent.instinct->actor);
-    if (train_instinct) pk_instinct_critic.pack(agent.instinct->critic);
-  }
+  kernels::PackedTower pk_instinct_actor;
+  if (with_instinct) pk_instinct_actor.pack(agent.instinct->actor);
   const bool lagged = cfg.instinct.lagged_action;
-  kernels::PackedJob jobs[4];
+  kernels::PackedJob jobs[2];
   // the plain twin runs each job's source tower through tower_infer_plain
   const bool plain = cfg.plain();
-  const kernels::Mlp* sources[4] = {};
+  const kernels::Mlp* sources[2] = {};
   auto run_jobs = [&](int count) {
     if (!plain) {
       kernels::packed_infer_group(jobs, count, N, threads);
@@ -138,17 +136,9 @@ RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task
     int nj = 0;
     sources[nj] = &policy.actor;
     jobs[nj++] = {&pk_policy_actor, X, static_cast<int>(ld), mean_p.data(), N};
-    if (!train_instinct) {
-      sources[nj] = &policy.critic;
-      jobs[nj++] = {&pk_policy_critic, X, static_cast<int>(ld), buf.values.data() + col, N};
-    }
     auto add_instinct_jobs = [&]() {
       sources[nj] = &agent.instinct->actor;
       jobs[nj++] = {&pk_instinct_actor, XI, static_cast<int>(ldi), mean_i.data(), N};
-      if (train_instinct) {
-        sources[nj] = &agent.instinct->critic;
-        jobs[nj++] = {&pk_instinct_critic, XI, static_cast<int>(ldi), buf.values.data() + col, N};
-      }
     };
     if (with_instinct && lagged) {
       fill_instinct_input(a_prev.data());
@@ -227,14 +217,18 @@ RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task
   agent.ret_rms = ret_norm.stats();
   if (observer) observer->end();
 
-  // bootstrap input and value V(s_T) (statistics not updated: the next update starts fresh episodes)
+  // bootstrap input s_T (statistics not updated: the next update starts fresh episodes)
   const std::size_t colT = static_cast<std::size_t>(T) * uN;
   float* XT = buf.inputs.data() + colT;
   observe(cfg, agent, raw.data(), static_cast<int>(stride), N, false, XT, ld);
   if (train_instinct)
     for (std::size_t j = 0; j < 2; ++j)
       std::memcpy(XT + (sim::kObsDim + j) * ld, a_prev.data() + j * uN, sizeof(float) * uN);
-  trained.value(XT, static_cast<int>(ld), N, buf.values.data() + colT);
+  // V(s_t) for t = 0..T in one batched pass over the stored inputs (all threads): the critic does not
+  // steer the rollout, and a tower's output for a sample does not depend on the batch it is computed
+  // in (kernels/README.md "Determinism"), so this equals the per-step values bit for bit while
+  // streaming the critic's weights once per 128 samples instead of once per step of N samples.
+  trained.value(buf.inputs.data(), static_cast<int>(ld), static_cast<int>(ld), buf.values.data(), plain);
   return st;
 }
 
