@@ -170,6 +170,15 @@ void packed_infer_group(const PackedJob* jobs, int count, int N, int threads) {
         infer_rows(mine.data(), count, c1 - c0, 1);
       }
     }
+  } else if (t > 1 && count >= t && N <= kPackedRowSplitMax) {
+    // whole jobs split over the threads (each thread streams only its own towers' weights): one
+    // fork/join per call, no barriers
+#pragma omp parallel num_threads(t)
+    {
+      const int nt = omp_get_num_threads(), id = omp_get_thread_num();
+      const int j0 = count * id / nt, j1 = count * (id + 1) / nt;
+      if (j0 < j1) infer_rows(jobs + j0, j1 - j0, N, 1);
+    }
   } else if (N <= kPackedRowSplitMax) {
     infer_rows(jobs, count, N, t);
   } else {

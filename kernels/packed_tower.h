@@ -10,9 +10,11 @@
 // thread count (same micro-kernel, same K order per element). Batches of N <= kPackedRowSplitMax
 // samples are run layer by layer, the weights streamed once per call through all N samples; with
 // several threads, from kPackedColumnSplitMin samples per thread each thread takes its own columns
-// (samples) through every layer of every job (one fork/join, no barrier), below that the layers'
-// output rows are split over the threads (a barrier per layer). Larger batches stream tiles of
-// kTowerTile samples through all layers as tower_infer does.
+// (samples) through every layer of every job (one fork/join, no barrier); below that, a group of at
+// least as many jobs as threads gives each thread whole jobs (one fork/join, no barrier, each thread
+// streams only its own towers' weights), and otherwise the layers' output rows are split over the
+// threads (a barrier per layer). Larger batches stream tiles of kTowerTile samples through all layers
+// as tower_infer does.
 // `threads` = 0: the OpenMP default (omp_get_max_threads()); 1: the calling thread only (no parallel
 // region: a rollout of 24 samples per step is faster serial than with a fork/join and a barrier per
 // layer on a shared 2-core machine, see docs/TRAINING.md).

@@ -76,7 +76,9 @@ RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task
   // and per-layer barriers cost more than they save on a shared 2-core machine (measured, see
   // docs/TRAINING.md "Paper scale"), so small batches step and infer in the calling thread.
   // Results do not depend on the thread count.
+  // `rollout_threads` > 0 overrides this for the inference (the env step keeps the rule).
   const int threads = N > kSerialRolloutWorlds ? cfg.threads : 1;
+  const int infer_threads = cfg.rollout_threads > 0 ? cfg.rollout_threads : threads;
   sim::BatchEnv env(task, N, derive_seed(cfg.seed, SeedPurpose::env, static_cast<std::uint64_t>(update)),
                     {threads, cfg.plain() ? sim::StepMode::plain : sim::StepMode::fast});
   const auto stride = static_cast<std::size_t>(env.stride());
@@ -110,7 +112,7 @@ RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task
   const kernels::Mlp* sources[2] = {};
   auto run_jobs = [&](int count) {
     if (!plain) {
-      kernels::packed_infer_group(jobs, count, N, threads);
+      kernels::packed_infer_group(jobs, count, N, infer_threads);
       return;
     }
     for (int j = 0; j < count; ++j)

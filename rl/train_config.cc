@@ -130,6 +130,9 @@ std::vector<ConfigKey> config_keys(TrainConfig& c) {
       key("steps_per_update", &c.steps_per_update, 1, 1e7, "env steps per world per update (SPEC §7: 9000)"),
       key("updates", &c.updates, 1, 1e7, "PPO updates (SPEC §7: 300)"),
       key("threads", &c.threads, 1, 1024, "OpenMP threads (results do not depend on it)"),
+      key("rollout_threads", &c.rollout_threads, 0, 1024,
+          "threads of the rollout's per-step inference: 0 = threads above 64 worlds, 1 below; k = k at any "
+          "size (results do not depend on it)"),
       choice("implementation", &c.implementation, {"fast", "plain"},
              "fast: the SIMD kernels and the fast env step; plain: their plain twins (Eigen / scalar), for "
              "benchmarks and checks (same results within float tolerance, several times slower)"),

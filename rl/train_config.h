@@ -71,6 +71,10 @@ struct TrainConfig {
   int steps_per_update = 9000;  // per world
   int updates = 300;
   int threads = 1;
+  // threads of the rollout's step-by-step inference: 0 (auto) = `threads` above 64 worlds, the calling
+  // thread up to 64 (robust on a shared machine); k > 0: k threads at any size (whole towers per
+  // thread at small batches: faster on idle cores, slower when other processes compete for them)
+  int rollout_threads = 0;
   std::string implementation = "fast";  // "plain": the kernels' and the env step's plain twins
   bool plain() const { return implementation == "plain"; }
   float hazard_penalty = 0.0f;      // H_t of r* = r~ − H_t·h

@@ -35,7 +35,8 @@ TEST(PackedTower, BitIdenticalToTowerInferAndCloseToPlain) {
   }
 }
 
-// the rollout's three towers in one group (different input and output sizes, an identity head)
+// the rollout's three towers in one group (different input and output sizes, an identity head);
+// 2 threads take whole jobs each (count >= threads), 4 threads split the rows of all jobs' layers
 TEST(PackedTower, GroupMatchesSeparateCalls) {
   Mlp pa({92, 96, 64, 2}, Activation::kTanh, Activation::kTanh, 2),
       pc({92, 96, 64, 1}, Activation::kTanh, Activation::kIdentity);
@@ -53,7 +54,7 @@ TEST(PackedTower, GroupMatchesSeparateCalls) {
     tower_infer(pa, Xp.data(), N, N, ya.data(), N);
     tower_infer(pc, Xp.data(), N, N, yc.data(), N);
     tower_infer(ia, Xi.data(), N + 1, N, yi.data(), N);
-    for (int threads : {1, 2}) {
+    for (int threads : {1, 2, 4}) {
       const PackedJob jobs[] = {{&tpa, Xp.data(), N, ga.data(), N},
                                 {&tpc, Xp.data(), N, gc.data(), N},
                                 {&tia, Xi.data(), N + 1, gi.data(), N}};

@@ -10,6 +10,8 @@
 #include <fstream>
 
 #include "rl/checkpoint.h"
+#include "rl/composition.h"
+#include "sim/observation_layout.h"
 #include "test_util.h"
 
 namespace ir2l::rl {
@@ -97,6 +99,38 @@ TEST(Trainer, OneAndTwoThreadsGiveIdenticalResults) {
   EXPECT_TRUE(same_params(*agents[0].policy, *agents[1].policy));
   EXPECT_EQ(agents[0].obs_rms.var(), agents[1].obs_rms.var());
   EXPECT_EQ(counters[0].collisions, counters[1].collisions);
+}
+
+// rollout_threads moves the step's towers (policy actor, instinct actor) onto threads of their own at
+// small batches; the results must not change (Phase 2 and an IR²L transfer, 24 worlds)
+TEST(Trainer, RolloutThreadsDoNotChangeResults) {
+  for (const char* phase : {"instinct", "policy"}) {
+    TrainConfig c = test::tiny_config();
+    c.phase = phase;
+    c.network.hidden_width = 40;
+    c.worlds = 24;
+    c.steps_per_update = 60;
+    c.threads = 2;
+    Agent agents[2];
+    RunCounters counters[2];
+    for (int k = 0; k < 2; ++k) {
+      c.rollout_threads = 2 * k;  // 0 (auto: serial at 24 worlds), 2
+      agents[k] = build_agent(c);
+      if (!c.trains_instinct()) {
+        TowerShape shape = agents[k].policy->shape();
+        shape.input = sim::kObsDim + kActionDim;
+        shape.output = kInstinctOutDim;
+        agents[k].instinct.emplace(shape, 0.7f);
+        agents[k].instinct->init(7, 1);
+      }
+      RunState st;
+      counters[k] = train_in_memory(c, agents[k], st, 2);
+    }
+    SCOPED_TRACE(phase);
+    EXPECT_TRUE(same_params(*agents[0].policy, *agents[1].policy));
+    EXPECT_TRUE(same_params(*agents[0].instinct, *agents[1].instinct));
+    EXPECT_EQ(counters[0].collisions, counters[1].collisions);
+  }
 }
 
 TEST(Trainer, InstinctPhaseAndTransferRun) {
