@@ -1,53 +1,38 @@
-// Vectorised exp and tanh for the dense epilogue.
+// Vectorised tanh for the dense epilogue.
 //
-// tanh(x) = sign(x) * t(|x|), |x| clamped to 9 (tanh(9) rounds to 1 in float):
-//   |x| <  0.55: odd Taylor series through x^17 (truncation error < 3e-9 absolute at 0.55);
-//   |x| >= 0.55: t = 1 - 2 / (exp(2|x|) + 1), tanh >= 0.5 there so no cancellation; on AVX-512 the
-//   reciprocal is rcp14 plus one Newton step (no divide: the divider's throughput dominated the epilogue).
-// exp is Cephes' expf: 2^n * p(r), r = x - n ln2 (ln2 split in two), degree-6 polynomial (~1 ulp).
-// Measured max relative error vs std::tanh over [-10, 10]: see tests/kernels/simd_tanh_test.cc and
-// kernels/README.md (about 2e-7). In the scalar build it is std::tanh itself.
+// tanh(x) ≈ x·P(x²)/Q(x²) with x clamped to ±7.90531 (beyond it the value stays within 3 ulp of ±1),
+// P of degree 5 and Q of degree 3 in x²: a rational fit to the relative error of tanh on [0, 7.905]
+// (iteratively reweighted least squares, max relative error 3e-8 in double; see
+// scripts/fit_tanh.py), evaluated by Horner's rule, the division as rcp14 + one Newton step (no
+// divider). 16 vector operations, no branch, exactly odd; the previous two-branch form (Taylor series
+// below 0.55, 1 − 2/(exp(2|x|) + 1) above) took about 2.4× the cycles.
+// Measured max relative error vs std::tanh over [-10, 10] and tiny values: see
+// tests/kernels/simd_tanh_test.cc and kernels/README.md (about 3.5e-7). In the scalar build it is
+// std::tanh itself.
 #pragma once
 
 #include "kernels/simd.h"
 
 namespace ir2l::kernels::simd {
 
-// exp(x) for x in [-87, 88]
-inline V vexp(V x) {
-  const V n = vround(vmul(x, vset1(1.44269504088896341f)));
-  V r = vfnma(n, vset1(0.693359375f), x);
-  r = vfnma(n, vset1(-2.12194440e-4f), r);
-  V p = vset1(1.9875691500e-4f);
-  p = vfma(p, r, vset1(1.3981999507e-3f));
-  p = vfma(p, r, vset1(8.3334519073e-3f));
-  p = vfma(p, r, vset1(4.1665795894e-2f));
-  p = vfma(p, r, vset1(1.6666665459e-1f));
-  p = vfma(p, r, vset1(5.0000001201e-1f));
-  p = vfma(vmul(p, r), r, vadd(r, vset1(1.0f)));
-  return vscale2(p, n);
-}
-
 inline V vtanh(V x) {
 #if defined(IR2L_KERNELS_SCALAR)
   return std::tanh(x);
 #else
-  const V ax = vmin(vabs(x), vset1(9.0f));
-  // large branch
-  const V e = vexp(vadd(ax, ax));
-  const V big = vfnma(vset1(2.0f), vrcp(vadd(e, vset1(1.0f))), vset1(1.0f));  // 1 - 2/(e+1)
-  // small branch: x + x^3 * q(x^2)
-  const V z = vmul(ax, ax);
-  V q = vset1(6404582.0f / 10854718875.0f);
-  q = vfma(q, z, vset1(-929569.0f / 638512875.0f));
-  q = vfma(q, z, vset1(21844.0f / 6081075.0f));
-  q = vfma(q, z, vset1(-1382.0f / 155925.0f));
-  q = vfma(q, z, vset1(62.0f / 2835.0f));
-  q = vfma(q, z, vset1(-17.0f / 315.0f));
-  q = vfma(q, z, vset1(2.0f / 15.0f));
-  q = vfma(q, z, vset1(-1.0f / 3.0f));
-  const V small = vfma(vmul(ax, z), q, ax);
-  return vcopysign(vselect_lt(ax, vset1(0.55f), small, big), x);
+  const V c = vset1(7.90531110763549805f);
+  const V xc = vmin(vmax(x, vsub(vzero(), c)), c);
+  const V t = vmul(xc, xc);
+  V p = vset1(2.461863212e-11f);
+  p = vfma(p, t, vset1(-1.508507994e-08f));
+  p = vfma(p, t, vset1(9.994105747e-06f));
+  p = vfma(p, t, vset1(2.997850847e-03f));
+  p = vfma(p, t, vset1(1.299019222e-01f));
+  p = vfma(p, t, vset1(9.999999939e-01f));
+  V q = vset1(2.388963651e-04f);
+  q = vfma(q, t, vset1(2.407642487e-02f));
+  q = vfma(q, t, vset1(4.632351421e-01f));
+  q = vfma(q, t, vset1(1.0f));
+  return vmul(vmul(xc, p), vrcp(q));
 #endif
 }
 
