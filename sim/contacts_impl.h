@@ -18,7 +18,7 @@
 // contact that pushes the box into a button gets shock propagation (box frozen in an extra pass).
 // Box floor friction (step_box): first an exact stick test (the least-norm stopping impulses all
 // within their friction disks -> velocity 0), else the all-sliding solution (every point at full
-// friction opposite its slip) by vectorised Newton passes on the box velocity, accepted once a pass
+// friction opposite its slip) by Newton passes on the box velocity, accepted once a pass
 // changes no impulse by more than 1e-5 of the clamp; if that does not converge (some points
 // stick), Gauss-Seidel over the 20 footprint points with each point's impulse opposing its slip,
 // clamped to mu m g h / 20, stopping once a sweep changes no impulse by more than the same
@@ -672,7 +672,7 @@ IR2L_HD void step_box(const BoxModel& box_model, float gravity_m_s2, BoxBody& bo
     const float m = f32(box_model.mass_kg), inertia = f32(box_model.yaw_inertia_kgm2);
     const float lx = -m * vx / 20.0f, ly = -m * vy / 20.0f, beta = -inertia * w / sum_r2;
     bool stick = true;
-    for (int i = 0; i < 20; ++i) {  // branch-free: vectorizes
+    for (int i = 0; i < 20; ++i) {  // branch-free (g++ 12 still compiles it scalar)
       const float qx = lx - beta * py[i], qy = ly + beta * px[i];
       stick = stick & (qx * qx + qy * qy <= cap2);
     }
@@ -682,12 +682,12 @@ IR2L_HD void step_box(const BoxModel& box_model, float gravity_m_s2, BoxBody& bo
     }
   }
   // 2) sliding. Warm start: every footprint point at full friction opposite its slip, computed in
-  //    one vectorised pass. When no point sticks, the exact Coulomb (maximum-dissipation) impulses
+  //    one pass. When no point sticks, the exact Coulomb (maximum-dissipation) impulses
   //    minimise the smooth strictly convex f(v) = |v - v0|^2_M / 2 + sum_i cap |slip_i(v)|, the
   //    same fixed point the Gauss-Seidel below converges to; its gradient is M (v - v0) - S(v) with
   //    S(v) the generalized impulse of those full-friction impulses, its Hessian
   //    M + sum_i cap / |slip_i| u_i u_i^T (u_i = J_i^T of the unit vector across the slip). So each
-  //    pass takes a Newton step on v (a 3x3 solve) from the same vectorised sums; it converges
+  //    pass takes a Newton step on v (a 3x3 solve) from the same sums; it converges
   //    quadratically (2-4 passes). The result is v0 + M^-1 S(v) of the last pass (impulses and
   //    velocity consistent), accepted once a pass changes no impulse by more than the
   //    Gauss-Seidel's tolerance. When it does not converge (slow or nearly-pivoting boxes, where
@@ -704,7 +704,9 @@ IR2L_HD void step_box(const BoxModel& box_model, float gravity_m_s2, BoxBody& bo
     for (int it = 0; it < kBoxSlideIterations; ++it) {
       float sx = 0.0f, sy = 0.0f, st = 0.0f, change2 = 0.0f, min_speed2 = 3.0e38f;
       float hxx = 0.0f, hxy = 0.0f, hxt = 0.0f, hyy = 0.0f, hyt = 0.0f, htt = 0.0f;
-      for (int i = 0; i < 20; ++i) {  // branch-free: vectorizes
+      // branch-free over the points, but compiled scalar (g++ 12 -O3 -march=native: "control flow in
+      // loop"; bench/sim/README.md has the profile and the untried hand-vectorised version)
+      for (int i = 0; i < 20; ++i) {
         const float pvx = vx - w * py[i], pvy = vy + w * px[i];
         const float speed2 = pvx * pvx + pvy * pvy;
         min_speed2 = std::min(min_speed2, speed2);
