@@ -12,14 +12,27 @@
 #include <thread>
 #include <vector>
 
+#include "rl/overall_progress.h"
+
 namespace ir2l::apps {
 namespace {
 
 constexpr int kTagJob = 1;     // rank 0 -> worker: a job's name; "" = no more work
-constexpr int kTagReport = 2;  // worker -> rank 0: "" = the job finished, else its error
+constexpr int kTagReport = 2;  // worker -> rank 0: a report (below)
 // Open MPI's blocking calls poll at full speed: a waiting rank probes and sleeps instead, so that it
 // takes no core from a rank that trains (a trial can wait minutes for Phase 1)
 constexpr auto kPoll = std::chrono::milliseconds(5);
+
+// a job's report: "T" trained, "R" reused (finished before this sweep started), "E<error>" failed
+struct Report {
+  std::string error;  // "" if the job succeeded
+  bool reused = false;
+};
+std::string encode(const Report& r) { return !r.error.empty() ? "E" + r.error : (r.reused ? "R" : "T"); }
+Report decode(const std::string& text) {
+  if (text == "T" || text == "R") return {"", text == "R"};
+  return {text.size() > 1 && text[0] == 'E' ? text.substr(1) : "malformed report '" + text + "'", false};
+}
 
 void send_text(const std::string& text, int to, int tag) {
   MPI_Send(text.data(), static_cast<int>(text.size()), MPI_CHAR, to, tag, MPI_COMM_WORLD);
@@ -62,28 +75,28 @@ class LocalWorker {
   bool idle() const { return !thread_.joinable(); }
   void start(const rl::SweepSession& session, const std::string& name) {
     done_ = false;
-    error_.clear();
+    report_ = {};
     thread_ = std::thread([this, &session, name] {
       try {
-        session.run_job(name);
+        report_.reused = session.run_job(name);
       } catch (const std::exception& e) {
-        error_ = what_of(e);
+        report_.error = what_of(e);
       }
       done_ = true;
     });
   }
-  // true once the running job has ended; its error ("" if none) in *error
-  bool finished(std::string* error) {
+  // true once the running job has ended; its report in *report
+  bool finished(Report* report) {
     if (idle() || !done_) return false;
     thread_.join();
-    *error = error_;
+    *report = report_;
     return true;
   }
 
  private:
   std::thread thread_;
   std::atomic<bool> done_{false};
-  std::string error_;
+  Report report_;
 };
 
 void run_master(const rl::SweepOptions& opt, int ranks) {
@@ -103,25 +116,35 @@ void run_master(const rl::SweepOptions& opt, int ranks) {
   for (const auto& j : jobs) phase1_done = phase1_done && j.name != "phase1";
   LocalWorker local;
   std::size_t finished = 0;
+  std::vector<double> samples;
+  for (const auto& j : jobs) samples.push_back(session->job_samples(j.name));
+  rl::OverallProgress progress(std::move(samples));
+  const auto t0 = std::chrono::steady_clock::now();
 
   auto next_ready = [&]() -> int {
     for (std::size_t i = 0; i < jobs.size(); ++i)
       if (state[i] == 0 && (!jobs[i].after_phase1 || phase1_done)) return static_cast<int>(i);
     return -1;
   };
-  auto on_report = [&](int rank, const std::string& error) {
+  auto on_report = [&](int rank, const Report& report) {
     const int j = running[static_cast<std::size_t>(rank)];
     running[static_cast<std::size_t>(rank)] = -1;
     const std::string& name = jobs[static_cast<std::size_t>(j)].name;
     try {
-      if (!error.empty()) {
+      if (!report.error.empty()) {
         session->write_table();  // the trials finished so far
-        abort_all("sweep run " + name + " failed on rank " + std::to_string(rank) + ": " + error);
+        abort_all("sweep run " + name + " failed on rank " + std::to_string(rank) + ": " + report.error);
       }
       state[static_cast<std::size_t>(j)] = 2;
       ++finished;
       if (name == "phase1") phase1_done = true;
       session->job_done(name);
+      const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const std::string line = progress.done(j, name, !report.reused, elapsed);
+      if (!opt.quiet) {
+        std::printf("[sweep] %s\n", line.c_str());
+        std::fflush(stdout);
+      }
     } catch (const std::exception& e) {
       abort_all(what_of(e));
     }
@@ -141,14 +164,15 @@ void run_master(const rl::SweepOptions& opt, int ranks) {
         send_text(jobs[static_cast<std::size_t>(j)].name, r, kTagJob);
       event = true;
     }
-    std::string error;
+    Report report;
+    std::string text;
     int source = 0;
-    if (local.finished(&error)) {
-      on_report(0, error);
+    if (local.finished(&report)) {
+      on_report(0, report);
       event = true;
     }
-    while (try_receive(MPI_ANY_SOURCE, kTagReport, &error, &source)) {
-      on_report(source, error);
+    while (try_receive(MPI_ANY_SOURCE, kTagReport, &text, &source)) {
+      on_report(source, decode(text));
       event = true;
     }
     if (!event) std::this_thread::sleep_for(kPoll);
@@ -168,14 +192,14 @@ void run_worker(const rl::SweepOptions& opt) {
     int source = 0;
     while (!try_receive(0, kTagJob, &name, &source)) std::this_thread::sleep_for(kPoll);
     if (name.empty()) return;
-    std::string error;
+    Report report;
     try {
       if (!session) session = std::make_unique<rl::SweepSession>(opt);
-      session->run_job(name);
+      report.reused = session->run_job(name);
     } catch (const std::exception& e) {
-      error = what_of(e);
+      report.error = what_of(e);
     }
-    send_text(error, 0, kTagReport);
+    send_text(encode(report), 0, kTagReport);
   }
 }
 

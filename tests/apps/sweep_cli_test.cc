@@ -145,6 +145,10 @@ TEST_F(SweepCli, MpiWorkQueueGivesThePlainTableAndResumes) {
   Result r = mpi(2, kSweep + " --mpi --max-trials 2 --out " + d.string());
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("0 finished, 2 to run, 2 ranks x 1 threads"), std::string::npos) << r.out;
+  // rank 0 prints the overall progress as jobs finish, the last one "all done"
+  EXPECT_NE(r.out.find("[sweep] run 1/"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("env samples"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("| all done"), std::string::npos) << r.out;
   EXPECT_EQ(slurp(d / "sweep.json"), slurp(dir("plain") / "sweep.json"));
   EXPECT_EQ(parse_csv(slurp(d / "sweep.csv")).size(), 3u);
   std::map<std::string, fs::file_time_type> finished;
