@@ -230,7 +230,11 @@ RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task
   // steer the rollout, and a tower's output for a sample does not depend on the batch it is computed
   // in (kernels/README.md "Determinism"), so this equals the per-step values bit for bit while
   // streaming the critic's weights once per 128 samples instead of once per step of N samples.
-  trained.value(buf.inputs.data(), static_cast<int>(ld), static_cast<int>(ld), buf.values.data(), plain);
+  // (the plain twin holds whole layers of its batch: blocks of 8192 columns bound its memory)
+  const std::size_t block = plain ? 8192 : ld;
+  for (std::size_t c0 = 0; c0 < ld; c0 += block)
+    trained.value(buf.inputs.data() + c0, static_cast<int>(ld), static_cast<int>(std::min(block, ld - c0)),
+                  buf.values.data() + c0, plain);
   return st;
 }
 
