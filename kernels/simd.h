@@ -51,19 +51,6 @@ inline V vmin(V a, V b) { return _mm512_min_ps(a, b); }
 inline V vmax(V a, V b) { return _mm512_max_ps(a, b); }
 // maskz forms avoid GCC 12's -Wmaybe-uninitialized false positive on _mm512_undefined_ps
 inline V vsqrt(V a) { return _mm512_maskz_sqrt_ps(__mmask16(0xFFFF), a); }
-inline V vabs(V a) { return _mm512_abs_ps(a); }
-// a < b ? x : y
-inline V vselect_lt(V a, V b, V x, V y) { return _mm512_mask_blend_ps(_mm512_cmp_ps_mask(a, b, _CMP_LT_OQ), y, x); }
-// |mag| with the sign of `sign`
-inline V vcopysign(V mag, V sign) {
-  const __m512i m = _mm512_set1_epi32(static_cast<int>(0x80000000u));
-  return _mm512_castsi512_ps(_mm512_or_si512(_mm512_andnot_si512(m, _mm512_castps_si512(mag)),
-                                             _mm512_and_si512(m, _mm512_castps_si512(sign))));
-}
-inline V vround(V a) {
-  return _mm512_maskz_roundscale_ps(__mmask16(0xFFFF), a, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
-}
-inline V vscale2(V a, V n) { return _mm512_maskz_scalef_ps(__mmask16(0xFFFF), a, n); }  // a * 2^n, n integral
 // horizontal sum in a fixed order (pairwise halving)
 inline float vsum(V a) {
   alignas(64) float t[16];
@@ -103,17 +90,6 @@ inline V vrcp(V a) { return _mm256_div_ps(_mm256_set1_ps(1.0f), a); }
 inline V vmin(V a, V b) { return _mm256_min_ps(a, b); }
 inline V vmax(V a, V b) { return _mm256_max_ps(a, b); }
 inline V vsqrt(V a) { return _mm256_sqrt_ps(a); }
-inline V vabs(V a) { return _mm256_andnot_ps(_mm256_set1_ps(-0.0f), a); }
-inline V vselect_lt(V a, V b, V x, V y) { return _mm256_blendv_ps(y, x, _mm256_cmp_ps(a, b, _CMP_LT_OQ)); }
-inline V vcopysign(V mag, V sign) {
-  const V m = _mm256_set1_ps(-0.0f);
-  return _mm256_or_ps(_mm256_andnot_ps(m, mag), _mm256_and_ps(m, sign));
-}
-inline V vround(V a) { return _mm256_round_ps(a, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC); }
-inline V vscale2(V a, V n) {
-  const __m256i e = _mm256_slli_epi32(_mm256_add_epi32(_mm256_cvtps_epi32(n), _mm256_set1_epi32(127)), 23);
-  return _mm256_mul_ps(a, _mm256_castsi256_ps(e));
-}
 inline float vsum(V a) {
   alignas(32) float t[8];
   _mm256_store_ps(t, a);
@@ -143,11 +119,6 @@ inline V vrcp(V a) { return 1.0f / a; }
 inline V vmin(V a, V b) { return b < a ? b : a; }
 inline V vmax(V a, V b) { return a < b ? b : a; }
 inline V vsqrt(V a) { return std::sqrt(a); }
-inline V vabs(V a) { return std::fabs(a); }
-inline V vselect_lt(V a, V b, V x, V y) { return a < b ? x : y; }
-inline V vcopysign(V mag, V sign) { return std::copysign(mag, sign); }
-inline V vround(V a) { return std::nearbyint(a); }
-inline V vscale2(V a, V n) { return std::ldexp(a, static_cast<int>(n)); }
 inline float vsum(V a) { return a; }
 #endif
 

@@ -7,7 +7,7 @@
 // divider). 16 vector operations, no branch, exactly odd; the previous two-branch form (Taylor series
 // below 0.55, 1 − 2/(exp(2|x|) + 1) above) took about 2.4× the cycles.
 // Measured max relative error vs std::tanh over [-10, 10] and tiny values: see
-// tests/kernels/simd_tanh_test.cc and kernels/README.md (about 3.5e-7). In the scalar build it is
+// tests/kernels/simd_tanh_test.cc and kernels/README.md (about 2.8e-7). In the scalar build it is
 // std::tanh itself.
 #pragma once
 
