@@ -3,7 +3,7 @@
 robot's path with each segment coloured by the instinct activation 1 − m (the redder, the more
 the instinct acts), the hazards, the buttons (the correct ones haloed), the goal, the box's path
 (thick orange), start and end. Needs a file with a `scene` group (recorded by `ir2l pipeline`,
-eval_episode.h5, or `ir2l train --record-every`; docs/HDF5.md).
+eval_episode.h5, `ir2l train --record-every` or `ir2l rollout --out F --scene`; docs/HDF5.md).
 
     /usr/bin/python3 analysis/plot_trajectory.py DIR/push/ir2l/seed1/eval_episode.h5 --out push_trajectory.png
 """
@@ -69,7 +69,7 @@ def distinct_points(p, tol=1e-4):
 def plot_episode(path, out_path, episode=None, title=None):
     d = load_rollout(path)
     if "scene" not in d:
-        raise DataError(f"{path}: no 'scene' group (record it with ir2l pipeline or ir2l train --record-every)")
+        raise DataError(f"{path}: no 'scene' group (record it with ir2l rollout --scene, ir2l pipeline or ir2l train --record-every)")
     sc, attrs = d["scene"], d["scene"]["attrs"]
     task = str(attrs["task"])
     ep = pick_episode(d, episode)

@@ -144,7 +144,7 @@ json logging_figures(const BenchArgs& a) {
     double bytes = 0;
     for (int r = 0; r < a.log_repeats; ++r) {
       progress(std::string("HDF5 logging, ") + label + ", without, repeat " + std::to_string(r + 1));
-      const RolloutLoopStats base = run_rollout_loop(o, params, who, nullptr);
+      const RolloutLoopStats base = run_rollout_loop(o, params, who, {});
       without.push_back(base.samples / base.wall);
       progress(std::string("HDF5 logging, ") + label + ", with, repeat " + std::to_string(r + 1));
       io::RolloutWriterOptions w;
@@ -159,7 +159,7 @@ json logging_figures(const BenchArgs& a) {
       double rate = 0;
       {
         io::RolloutWriter writer(w);
-        const RolloutLoopStats s = run_rollout_loop(o, params, who, &writer);
+        const RolloutLoopStats s = run_rollout_loop(o, params, who, {&writer, nullptr});
         rate = s.samples / s.wall;
         bytes = writer.bytes_written();
         write_rate.push_back(bytes / s.wall);

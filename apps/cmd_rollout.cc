@@ -1,6 +1,7 @@
 // ir2l rollout: N worlds driven by a policy; prints the throughput and episode statistics. With
 // --out, records every transition into an HDF5 rollout file (io/rollout_writer.h, docs/HDF5.md)
-// and reports the logging throughput.
+// and reports the logging throughput; with --scene also the group `scene` (io/recorded_rollout.h),
+// the file then appearing under its name only when complete.
 #include <omp.h>
 
 #include <chrono>
@@ -12,6 +13,7 @@
 #include "git_revision.h"  // generated at build time (cmake/GitRevision.cmake)
 #include "apps/commands.h"
 #include "apps/rollout_loop.h"
+#include "io/recorded_rollout.h"
 #include "io/rollout_writer.h"
 #include "sim/batch_env.h"
 #include "sim/task_preset.h"
@@ -28,6 +30,7 @@ struct RolloutArgs {
   int compress = 0, flush_every = 1000;
   int record_worlds = 0;  // with --out: record worlds 0 .. record_worlds-1 (0: every world)
   bool overwrite = false, baseline = false;
+  bool scene = false;       // with --out: add the group `scene` (hazards, buttons, goal, box per row)
   std::string checkpoint;   // non-empty: the agent of this checkpoint acts (instead of --policy)
   bool sample = false;      // with --checkpoint: draw the policy action from its Gaussian
   bool task_given = false;  // --task or --preset on the command line (else the checkpoint's task)
@@ -73,6 +76,7 @@ std::string config_json(const RolloutArgs& args, const sim::TaskParams& params, 
   j["compress"] = args.compress;
   j["flush_every"] = args.flush_every;
   j["record_worlds"] = recorded_worlds(args);
+  j["scene"] = args.scene;
   j["out"] = args.out;
   j["task_preset"] = sim::task_preset_text(params);
   return j.dump();
@@ -94,6 +98,7 @@ void run_rollout(const RolloutArgs& args) {
   if (args.flush_every <= 0)
     throw std::invalid_argument("--flush-every must be > 0 (got " + std::to_string(args.flush_every) + ")");
   if (args.out.empty() && args.baseline) throw std::invalid_argument("--baseline needs --out");
+  if (args.out.empty() && args.scene) throw std::invalid_argument("--scene needs --out");
   if (args.record_worlds < 0 || args.record_worlds > args.worlds)
     throw std::invalid_argument("--record-worlds must be in [0, --worlds = " + std::to_string(args.worlds) + "] (got " +
                                 std::to_string(args.record_worlds) + ")");
@@ -105,7 +110,8 @@ void run_rollout(const RolloutArgs& args) {
   const sim::TaskParams params =
       loaded && !args.task_given ? rl::resolve_task_params(loaded->cfg) : resolve_task(args.task, args.preset);
 
-  std::unique_ptr<io::RolloutWriter> writer;
+  std::unique_ptr<io::RolloutWriter> bare;
+  std::unique_ptr<io::RecordedRollout> recorded;
   if (!args.out.empty()) {
     // create the file first: a bad path or an existing file fails before any stepping
     io::RolloutWriterOptions o;
@@ -120,11 +126,16 @@ void run_rollout(const RolloutArgs& args) {
     o.seed = args.seed;
     o.config_json = config_json(args, params, threads, loaded.get());
     o.git_revision = IR2L_GIT_REVISION;
-    writer = std::make_unique<io::RolloutWriter>(o);
+    if (args.scene)
+      recorded = std::make_unique<io::RecordedRollout>(o, params);
+    else
+      bare = std::make_unique<io::RolloutWriter>(o);
   }
   RolloutLoopStats base;
-  if (args.baseline) base = run_rollout_loop(loop_options(args, threads), params, loaded.get(), nullptr);
-  const RolloutLoopStats s = run_rollout_loop(loop_options(args, threads), params, loaded.get(), writer.get());
+  if (args.baseline) base = run_rollout_loop(loop_options(args, threads), params, loaded.get(), {});
+  const RolloutLoopStats s =
+      run_rollout_loop(loop_options(args, threads), params, loaded.get(), {bare.get(), recorded.get()});
+  const io::RolloutWriter* writer = recorded ? &recorded->writer() : bare.get();
 
   std::printf("task %s, %d worlds x %d steps, %d threads, %s step, policy %s\n", sim::task_name(params.task),
               args.worlds, s.batch_steps, threads, args.mode.c_str(),
@@ -136,10 +147,10 @@ void run_rollout(const RolloutArgs& args) {
   if (writer) {
     std::error_code ec;
     const auto file_bytes = static_cast<double>(std::filesystem::file_size(args.out, ec));
-    std::printf("logging: %lld transitions, %lld episodes, %lld flushes -> %s (%.1f MB on disk, compress %d)\n",
+    std::printf("logging: %lld transitions, %lld episodes, %lld flushes -> %s (%.1f MB on disk, compress %d%s)\n",
                 static_cast<long long>(writer->committed_transitions()),
                 static_cast<long long>(writer->committed_episodes()), static_cast<long long>(writer->flushes()),
-                args.out.c_str(), file_bytes / 1e6, args.compress);
+                args.out.c_str(), file_bytes / 1e6, args.compress, args.scene ? ", with the scene" : "");
     std::printf(
         "logging write rate: %.1f MB/s uncompressed (%.1f MB in %.2f s wall; writer thread busy %.2f s, "
         "producer waited %lld times on a full queue)\n",
@@ -185,6 +196,9 @@ void add_rollout_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--flush-every", args->flush_every, "With --out: flush the file every this many batch steps")
       ->capture_default_str();
+  cmd->add_flag("--scene", args->scene,
+                "With --out: add the group `scene` (hazards, buttons, goal, box) for analysis/plot_trajectory.py; "
+                "the file is written as <out>.part and renamed when complete");
   cmd->add_flag("--baseline", args->baseline,
                 "With --out: first run the same rollout without logging and report the logging overhead");
   cmd->callback([args, task, preset] {

@@ -23,11 +23,13 @@ LoadedAgent load_agent(const std::string& checkpoint, int threads) {
 }
 
 RolloutLoopStats run_rollout_loop(const RolloutLoopOptions& o, const sim::TaskParams& params, const LoadedAgent* agent,
-                                  io::RolloutWriter* writer) {
+                                  const RolloutRecording& rec) {
+  if (rec.writer && rec.recorded) throw std::invalid_argument("run_rollout_loop: a writer or a recording, not both");
+  const bool recording = rec.active();
   sim::BatchEnv env(params, o.worlds, o.seed, {o.threads, o.plain ? sim::StepMode::plain : sim::StepMode::fast});
   const auto stride = static_cast<size_t>(env.stride());
   AlignedVector<float> obs(sim::kObsDim * stride), actions(2 * stride, 0.0f), reward(stride), cost(stride);
-  AlignedVector<float> terminal_obs(writer ? sim::kObsDim * stride : 0);
+  AlignedVector<float> terminal_obs(recording ? sim::kObsDim * stride : 0);
   std::vector<uint8_t> done(stride);
   std::vector<int> completed(o.episodes > 0 ? static_cast<size_t>(o.worlds) : 0, 0);
   // the agent's actions (policy, instinct, modulation) when a checkpoint acts
@@ -39,12 +41,13 @@ RolloutLoopStats run_rollout_loop(const RolloutLoopOptions& o, const sim::TaskPa
                               static_cast<int>(stride)};
   int worlds_left = o.worlds;
   env.reset(obs.data());
-  const sim::StepOutput out{obs.data(), reward.data(), cost.data(), done.data(), writer ? terminal_obs.data() : nullptr,
-                            nullptr};
+  const sim::StepOutput out{
+      obs.data(), reward.data(), cost.data(), done.data(), recording ? terminal_obs.data() : nullptr, nullptr};
 
   RolloutLoopStats s;
   const auto start = std::chrono::steady_clock::now();
-  if (writer) writer->begin(obs.data(), env.state());
+  if (rec.writer) rec.writer->begin(obs.data(), env.state());
+  if (rec.recorded) rec.recorded->begin(obs.data(), env.state());
   for (int t = 0; o.episodes > 0 ? worlds_left > 0 : t < o.steps; ++t) {
     if (actor) {
       const kernels::NoiseKey key{o.seed, static_cast<uint32_t>(t), kStreamPolicy, 0};
@@ -62,14 +65,17 @@ RolloutLoopStats run_rollout_loop(const RolloutLoopOptions& o, const sim::TaskPa
     env.step(actions.data(), out);
     s.env_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     // the recorded action is the one handed to the env (the env clips it to [-1, 1])
-    if (writer) {
-      io::StepRecord rec = io::step_record(out, actions.data(), env.state());
+    if (recording) {
+      io::StepRecord step = io::step_record(out, actions.data(), env.state());
       if (actor) {
-        rec.policy_actions = policy_actions.data();
-        rec.instinct_actions = instinct_actions.data();
-        rec.modulation = modulation.data();
+        step.policy_actions = policy_actions.data();
+        step.instinct_actions = instinct_actions.data();
+        step.modulation = modulation.data();
       }
-      writer->record(rec);
+      if (rec.writer)
+        rec.writer->record(step);
+      else
+        rec.recorded->record(step, env.state());
     }
     for (int w = 0; w < o.worlds; ++w) {
       const auto i = static_cast<size_t>(w);
@@ -80,7 +86,8 @@ RolloutLoopStats run_rollout_loop(const RolloutLoopOptions& o, const sim::TaskPa
     }
     ++s.batch_steps;
   }
-  if (writer) writer->finish();
+  if (rec.writer) rec.writer->finish();
+  if (rec.recorded) rec.recorded->finish();
   s.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   s.samples = static_cast<double>(o.worlds) * s.batch_steps;
   return s;

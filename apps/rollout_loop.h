@@ -1,11 +1,12 @@
 // The rollout loop behind `ir2l rollout` and the logging figure of `ir2l bench`: N worlds stepped
 // by uniform random actions or by the agent of a checkpoint, every transition optionally handed to
-// a RolloutWriter (HDF5).
+// a RolloutWriter (HDF5), or to a RecordedRollout (the same file plus the group `scene`).
 #pragma once
 
 #include <cstdint>
 #include <string>
 
+#include "io/recorded_rollout.h"
 #include "io/rollout_writer.h"
 #include "rl/agent.h"
 #include "rl/train_config.h"
@@ -40,9 +41,16 @@ struct RolloutLoopStats {
   int batch_steps = 0;
 };
 
-// agent: null for uniform random actions in [-1, 1]^2 from each world's action stream;
-// writer: null for no recording (begin() .. finish() are called here)
+// where the transitions go (at most one of the two; both null: no recording). begin() .. finish()
+// are called by the loop.
+struct RolloutRecording {
+  io::RolloutWriter* writer = nullptr;      // the rollout file alone, written in place
+  io::RecordedRollout* recorded = nullptr;  // with the scene, written as <path>.part and renamed
+  bool active() const { return writer != nullptr || recorded != nullptr; }
+};
+
+// agent: null for uniform random actions in [-1, 1]^2 from each world's action stream
 RolloutLoopStats run_rollout_loop(const RolloutLoopOptions& o, const sim::TaskParams& params, const LoadedAgent* agent,
-                                  io::RolloutWriter* writer);
+                                  const RolloutRecording& rec);
 
 }  // namespace ir2l::apps

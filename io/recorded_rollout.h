@@ -2,8 +2,8 @@
 // SceneRecorder fed the same steps. The file is written as `<path>.part` and renamed to `<path>`
 // once complete (rollout finished, group `scene` added), so `<path>` never holds a partial file;
 // a process killed meanwhile leaves only the `.part` file (readable up to its last flush, as any
-// rollout file). Used for the training rollouts recorded every K updates and the evaluation
-// episode of Figure 8 (apps/run_recorder.h).
+// rollout file). Used for the training rollouts recorded every K updates, the evaluation episode
+// of Figure 8 (apps/run_recorder.h) and `ir2l rollout --out F --scene` (apps/rollout_loop.h).
 #pragma once
 
 #include <cstdint>
@@ -32,6 +32,7 @@ class RecordedRollout {
   bool episodes_done() const { return writer_->episodes_done(); }
   std::int64_t committed_transitions() const { return writer_->committed_transitions(); }
   const std::string& path() const { return path_; }
+  const RolloutWriter& writer() const { return *writer_; }  // its statistics (flushes, bytes, ...)
 
  private:
   std::string path_, part_;

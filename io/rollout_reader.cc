@@ -9,7 +9,10 @@ namespace ir2l::io {
 struct RolloutFile::Impl {
   File file;
   std::string path;
-  hsize_t rows_of(const std::string& name) const {
+  // the committed rows of `name` (of a dataset with `stored` rows): scene/episodes/* is written
+  // whole once the rollout is complete
+  hsize_t rows_of(const std::string& name, hsize_t stored) const {
+    if (name.rfind("scene/episodes/", 0) == 0) return stored;
     return static_cast<hsize_t>(name.rfind("episodes/", 0) == 0 ? owner->episodes_ : owner->transitions_);
   }
   const RolloutFile* owner = nullptr;
@@ -17,7 +20,7 @@ struct RolloutFile::Impl {
   std::vector<T> read(const std::string& name) const {
     try {
       Dataset d = file.open_dataset(name);
-      const hsize_t want = rows_of(name);
+      const hsize_t want = rows_of(name, d.rows());
       if (d.rows() < want)
         throw RolloutError(path + ": dataset '" + name + "' holds " + std::to_string(d.rows()) +
                            " rows, fewer than the " + std::to_string(want) + " committed");

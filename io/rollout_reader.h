@@ -28,7 +28,8 @@ class RolloutFile {
   std::string git_revision() const;
   std::string observation_layout() const;
 
-  // the committed rows of a dataset ("observations", "episodes/return", ...), row-major
+  // the committed rows of a dataset ("observations", "episodes/return", ...), row-major; the
+  // per-episode datasets of the scene ("scene/episodes/hazards", ...) whole
   std::vector<float> read_float(const std::string& name) const;
   std::vector<double> read_double(const std::string& name) const;
   std::vector<int32_t> read_int32(const std::string& name) const;

@@ -1,6 +1,7 @@
 // `ir2l rollout --checkpoint`: the agent of a training checkpoint acts, its actions and modulation
 // are recorded; with an instinct the executed action is m·a_P + (1 − m)·a_I, row by row.
-// `--record-worlds W` writes worlds 0..W-1 only, row for row as a full recording.
+// `--record-worlds W` writes worlds 0..W-1 only, row for row as a full recording. `--scene` adds
+// the group `scene` without changing the rollout's own datasets.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -15,6 +16,7 @@
 #include <string>
 
 #include "io/rollout_reader.h"
+#include "tests/apps/recording_test_util.h"
 
 namespace {
 
@@ -134,6 +136,53 @@ TEST_F(RolloutCheckpoint, RecordWorldsKeepsTheFirstWorldsOnly) {
   EXPECT_FALSE(fs::exists(path("bad.h5")));
   EXPECT_EQ(ir2l("rollout --worlds 4 --steps 2 --record-worlds 2", &err), 2);
   EXPECT_NE(err.find("--record-worlds needs --out"), std::string::npos) << err;
+}
+
+TEST_F(RolloutCheckpoint, SceneIsAddedWithoutChangingTheRollout) {
+  std::string err;
+  // Task Push (box and goal), 1100 steps: one finished and one unfinished episode per recorded world
+  const std::string base = "rollout --task push --worlds 6 --steps 1100 --threads 1 --seed 3 --record-worlds 4 --out ";
+  ASSERT_EQ(ir2l(base + path("plain.h5"), &err), 0) << err;
+  ASSERT_EQ(ir2l(base + path("scene.h5") + " --scene", &err), 0) << err;
+  EXPECT_FALSE(fs::exists(path("scene.h5.part")));
+  const ir2l::io::RolloutFile plain = ir2l::io::open_rollout(path("plain.h5"));
+  const ir2l::io::RolloutFile scene = ir2l::io::open_rollout(path("scene.h5"));
+  ASSERT_TRUE(scene.complete());
+  const auto T = static_cast<uint64_t>(4 * 1100);
+  ASSERT_EQ(scene.num_transitions(), static_cast<int64_t>(T));
+  for (const char* name : {"observations", "next_observations", "actions", "rewards", "costs"})
+    EXPECT_EQ(scene.read_float(name), plain.read_float(name)) << name;
+  EXPECT_EQ(scene.read_int64("episode_ids"), plain.read_int64("episode_ids"));
+  EXPECT_TRUE(nlohmann::json::parse(scene.config())["scene"].get<bool>());
+  EXPECT_EQ(scene.shape("scene/box_pose"), (std::vector<uint64_t>{T, 3}));
+  EXPECT_EQ(scene.shape("scene/goal"), (std::vector<uint64_t>{T, 2}));
+  // every episode with recorded rows (4 finished, 4 unfinished), each with its hazards
+  const auto ids = scene.read_int64("episode_ids");
+  std::vector<int64_t> distinct(ids.begin(), ids.end());
+  std::sort(distinct.begin(), distinct.end());
+  distinct.erase(std::unique(distinct.begin(), distinct.end()), distinct.end());
+  auto scene_ids = scene.read_int64("scene/episodes/episode_id");
+  std::sort(scene_ids.begin(), scene_ids.end());
+  EXPECT_EQ(scene_ids, distinct);
+  EXPECT_EQ(scene_ids.size(), 8u);
+  const auto hazards = scene.shape("scene/episodes/hazards");
+  ASSERT_EQ(hazards.size(), 3u);
+  EXPECT_EQ(hazards[0], 8u);
+  for (float v : scene.read_float("scene/box_pose")) ASSERT_TRUE(std::isfinite(v));
+  if (ir2l::apps::testing::have_plotting_python()) {
+    const std::string cmd = "/usr/bin/python3 " + std::string(IR2L_SOURCE_DIR) + "/analysis/plot_trajectory.py " +
+                            path("scene.h5") + " --out " + path("t.png") + " >/dev/null";
+    EXPECT_EQ(std::system(cmd.c_str()), 0);
+    EXPECT_GT(fs::file_size(path("t.png")), 10000u);
+  }
+  // an existing file is not clobbered (and no .part is left); --scene alone is a usage error
+  const auto before = fs::file_size(path("scene.h5"));
+  EXPECT_EQ(ir2l(base + path("scene.h5") + " --scene", &err), 2);
+  EXPECT_NE(err.find("exists"), std::string::npos) << err;
+  EXPECT_EQ(fs::file_size(path("scene.h5")), before);
+  EXPECT_FALSE(fs::exists(path("scene.h5.part")));
+  EXPECT_EQ(ir2l("rollout --worlds 4 --steps 2 --scene", &err), 2);
+  EXPECT_NE(err.find("--scene needs --out"), std::string::npos) << err;
 }
 
 TEST_F(RolloutCheckpoint, BadCheckpointIsOneLineAndNoFile) {
