@@ -435,13 +435,20 @@ int main(int argc, char** argv) {
     else
       rest.push_back(argv[i]);
   }
+  // --benchmark_list_tests only lists: no peak probe, no report
+  const bool list_only = std::any_of(rest.begin(), rest.end(), [](const char* a) {
+    return std::strncmp(a, "--benchmark_list_tests", 22) == 0 && std::strcmp(a, "--benchmark_list_tests=false") != 0;
+  });
+  if (list_only) do_report = false;
   if (!only_report && !do_cpu) {
     int n = static_cast<int>(rest.size());
     benchmark::Initialize(&n, rest.data());
     if (benchmark::ReportUnrecognizedArguments(n, rest.data())) return 1;
-    g_peak = k::measure_fma_peak(omp_get_max_threads()).gflops;
-    std::printf("measured FMA peak at %d threads: %.1f GFLOP/s (pct_peak is relative to it)\n", omp_get_max_threads(),
-                g_peak);
+    if (!list_only) {
+      g_peak = k::measure_fma_peak(omp_get_max_threads()).gflops;
+      std::printf("measured FMA peak at %d threads: %.1f GFLOP/s (pct_peak is relative to it)\n", omp_get_max_threads(),
+                  g_peak);
+    }
     benchmark::RunSpecifiedBenchmarks();
     benchmark::Shutdown();
   }
