@@ -141,10 +141,20 @@ void pack_b(const GemmArgs& g, int k0, int kc, int n0, int cols, float* bp) {
 }
 
 // C block [rows][cols] (rows <= MR, cols <= NR) from packed ap [kc][MR], bp [kc][NR]
+// bias: per row (bias[r]); bias_cols: per column (bias_cols[c]); at most one is set
 inline void micro_kernel(int kc, const float* __restrict ap, const float* __restrict bp, float* __restrict c, int ldc,
-                         int rows, int cols, const float* bias, bool first, bool last, Activation act) {
+                         int rows, int cols, const float* bias, const float* bias_cols, bool first, bool last,
+                         Activation act) {
   V acc[kMR][kNV];
-  if (first) {
+  if (first && bias_cols != nullptr) {
+    V bc[kNV];
+#pragma GCC unroll 8
+    for (int v = 0; v < kNV; ++v) bc[v] = vload_n(bias_cols + v * kVW, cols - v * kVW);
+#pragma GCC unroll 16
+    for (int r = 0; r < kMR; ++r)
+#pragma GCC unroll 8
+      for (int v = 0; v < kNV; ++v) acc[r][v] = bc[v];
+  } else if (first) {
 #pragma GCC unroll 16
     for (int r = 0; r < kMR; ++r) {
       const V b0 = (bias != nullptr && r < rows) ? vset1(bias[r]) : vzero();
@@ -206,7 +216,7 @@ void run_task(const GemmArgs& g, int m0, int m1, int n0, int cols) {
   const int kcb = k_block(g.K);
   const int kc_max = kcb;
   const std::size_t need_b = static_cast<std::size_t>(kc_max) * kNC;
-  if (s.b.size() < need_b) s.b.resize(need_b);
+  if (g.packed_b == nullptr && s.b.size() < need_b) s.b.resize(need_b);
   const int mpad = (g.M + kMR - 1) / kMR * kMR;
   const int panels = (cols + kNR - 1) / kNR;
   // A wide C (large ldc) puts the micro-kernel's rows 4 KiB-aliased in L1 and on many pages: the
@@ -230,7 +240,12 @@ void run_task(const GemmArgs& g, int m0, int m1, int n0, int cols) {
     const int kc = std::min(kcb, g.K - k0);
     const bool first = k0 == 0 && !g.accumulate;
     const bool last = k0 + kc == g.K;
-    pack_b(g, k0, kc, n0, cols, s.b.data());
+    // the tile's B panels: packed here, or the caller's (one K block: panel q at q * K * NR)
+    const float* btile = s.b.data();
+    if (g.packed_b != nullptr)
+      btile = g.packed_b + static_cast<long>(n0 / kNR) * g.K * kNR;
+    else
+      pack_b(g, k0, kc, n0, cols, s.b.data());
     // one A panel (MR x kc) against every B micro-panel of the tile (the packed tile stays in L2)
     for (int m = m0; m < m1; m += kMR) {
       const int rows = std::min(kMR, m1 - m);
@@ -238,9 +253,10 @@ void run_task(const GemmArgs& g, int m0, int m1, int n0, int cols) {
       const float* bias = (first && g.bias != nullptr) ? g.bias + m : nullptr;
       for (int p = 0; p < panels; ++p) {
         const int pc = std::min(kNR, cols - p * kNR);
-        const float* bp = s.b.data() + static_cast<long>(p) * kc * kNR;
-        micro_kernel(kc, ap, bp, cbase + static_cast<long>(m - m0) * ldc + p * kNR, ldc, rows, pc, bias, first, last,
-                     g.act);
+        const float* bp = btile + static_cast<long>(p) * kc * kNR;
+        const float* bias_cols = (first && g.bias_cols != nullptr) ? g.bias_cols + n0 + p * kNR : nullptr;
+        micro_kernel(kc, ap, bp, cbase + static_cast<long>(m - m0) * ldc + p * kNR, ldc, rows, pc, bias, bias_cols,
+                     first, last, g.act);
       }
     }
   }
@@ -272,6 +288,22 @@ void pack_a_matrix(const GemmArgs& g, float* out, bool parallel) {
 }
 
 int gemm_row_block() { return kMR; }
+int gemm_col_block() { return kNR; }
+
+int gemm_max_packed_b_k() { return kKFull; }
+
+std::size_t packed_b_size(int N, int K) {
+  return static_cast<std::size_t>((N + kNR - 1) / kNR * kNR) * static_cast<std::size_t>(K);
+}
+
+// layout: panel q (columns q*NR ..) at q * K * NR, each [K][NR] (pack_b's layout for the whole of N)
+void pack_b_matrix(const GemmArgs& g, float* out) {
+  require_ptr(out, "pack_b_matrix", "out");
+  require_positive(g.N, "pack_b_matrix", "N");
+  require_positive(g.K, "pack_b_matrix", "K");
+  require(g.K <= kKFull, "pack_b_matrix", "K must be <= gemm_max_packed_b_k() (one K block)");
+  pack_b(g, 0, g.K, 0, g.N, out);
+}
 
 void gemm_rows(const GemmArgs& g, int m0, int m1) {
   require(g.packed_a != nullptr, "gemm_rows", "packed_a must be set");
@@ -290,12 +322,17 @@ void check_gemm(const GemmArgs& g, const char* fn) {
     else
       require_matrix(g.A, g.K, g.M, g.lda, fn, "A (transposed)");
   }
-  if (!g.trans_b)
-    require_matrix(g.B, g.K, g.N, g.ldb, fn, "B");
-  else
-    require_matrix(g.B, g.N, g.K, g.ldb, fn, "B (transposed)");
+  if (g.packed_b == nullptr) {
+    if (!g.trans_b)
+      require_matrix(g.B, g.K, g.N, g.ldb, fn, "B");
+    else
+      require_matrix(g.B, g.N, g.K, g.ldb, fn, "B (transposed)");
+  }
   require_matrix(g.C, g.M, g.N, g.ldc, fn, "C");
   require(!(g.accumulate && g.bias != nullptr), fn, "bias must be null when accumulating");
+  require(!(g.accumulate && g.bias_cols != nullptr), fn, "bias_cols must be null when accumulating");
+  require(!(g.bias != nullptr && g.bias_cols != nullptr), fn, "bias and bias_cols are exclusive");
+  require(g.packed_b == nullptr || g.K <= kKFull, fn, "packed_b needs K <= gemm_max_packed_b_k()");
 }
 
 void gemm(const GemmArgs& g_in, bool parallel) {

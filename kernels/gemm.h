@@ -35,6 +35,10 @@ struct GemmArgs {
   bool accumulate = false;
   // optional: op(A) already packed by pack_a_matrix (then A/lda are not read)
   const float* packed_a = nullptr;
+  // optional: op(B) already packed by pack_b_matrix (then B/ldb are not read; K <= gemm_max_packed_b_k())
+  const float* packed_b = nullptr;
+  // optional: a bias per column of C (bias_cols[Nc]) instead of per row; not with bias or accumulate
+  const float* bias_cols = nullptr;
 };
 
 void gemm(const GemmArgs& g, bool parallel = true);
@@ -50,7 +54,15 @@ void pack_a_matrix(const GemmArgs& g, float* out, bool parallel = true);
 // so splitting the rows of one product over threads (small-batch inference: one B tile, the weights
 // streamed once) is bit-identical to gemm.
 int gemm_row_block();
+int gemm_col_block();  // columns of one micro-kernel block (B panel width)
 void gemm_rows(const GemmArgs& g, int m0, int m1);
+
+// op(B) packed into micro-kernel panels once (e.g. Wᵀ of a layer run sample-major, rows = samples:
+// small-batch inference, kernels/packed_tower.h). Only for K <= gemm_max_packed_b_k() (one K block).
+// Every element of C gets the same arithmetic as with B packed by gemm itself.
+int gemm_max_packed_b_k();
+std::size_t packed_b_size(int N, int K);
+void pack_b_matrix(const GemmArgs& g, float* out);
 
 // checks shapes and pointers; throws std::invalid_argument naming `fn` and the argument
 void check_gemm(const GemmArgs& g, const char* fn);

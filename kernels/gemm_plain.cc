@@ -9,6 +9,8 @@ namespace ir2l::kernels {
 
 void gemm_plain(const GemmArgs& g) {
   check_gemm(g, "gemm_plain");
+  require(g.packed_a == nullptr && g.packed_b == nullptr, "gemm_plain",
+          "reads A and B themselves (no packed_a/packed_b)");
   using RM = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   using CMap = Eigen::Map<const RM, 0, Eigen::OuterStride<>>;
   using MMap = Eigen::Map<RM, 0, Eigen::OuterStride<>>;
@@ -29,7 +31,7 @@ void gemm_plain(const GemmArgs& g) {
   for (int i = 0; i < g.M; ++i) {
     const float bi = g.bias != nullptr ? g.bias[i] : 0.0f;
     for (int j = 0; j < g.N; ++j) {
-      float v = prod(i, j) + bi;
+      float v = prod(i, j) + bi + (g.bias_cols != nullptr ? g.bias_cols[j] : 0.0f);
       if (g.accumulate) v += c(i, j);
       c(i, j) = g.act == Activation::kTanh ? std::tanh(v) : v;
     }

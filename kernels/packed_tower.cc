@@ -36,6 +36,26 @@ void check_job(const char* fn, const PackedJob& j, int N) {
   require_matrix(j.Y, j.tower->output_dim(), N, j.ldy, fn, "Y");
 }
 
+// columns [c0, c1) (c0 a multiple of gemm_col_block()) of a hidden layer run sample-major:
+// h[N][ld] = act(in·Wᵀ + b) with in = Xᵀ (X stored [in][N], read transposed) for the first layer,
+// else the previous layer's h. Every element gets the arithmetic of the whole-layer product.
+void sample_major_columns(const PackedTower::Layer& lay, bool first, const float* in, int ldin, int N, float* h, int ld,
+                          int c0, int c1) {
+  GemmArgs g;
+  g.trans_a = first;
+  g.M = N;
+  g.N = c1 - c0;
+  g.K = lay.in;
+  g.A = in;
+  g.lda = ldin;
+  g.packed_b = lay.bt.data() + static_cast<long>(c0) * lay.in;  // panel c0 / NR starts at c0 * K
+  g.bias_cols = lay.bias.data() + c0;
+  g.act = lay.act;
+  g.C = h + c0;
+  g.ldc = ld;
+  gemm(g, false);
+}
+
 // N > kTowerTile: tiles of kTowerTile samples through every layer (tower_infer's schedule)
 void infer_tiled(const PackedTower& t, const float* X, int ldx, int N, float* Y, int ldy, int threads) {
   const int tiles = (N + kTowerTile - 1) / kTowerTile;
@@ -63,50 +83,73 @@ void infer_tiled(const PackedTower& t, const float* X, int ldx, int N, float* Y,
   }
 }
 
-// N <= kTowerTile: layer by layer, every job's output rows split over the threads, one barrier per layer
+// N <= kPackedRowSplitMax: layer by layer, every job's layer split over the threads in units (row
+// blocks of a feature-major layer, column panels of a sample-major one), one barrier per layer. A
+// job runs sample-major where its tower pads less so (PackedTower::sample_major): hidden layers
+// into [N][ld] activations, the output layer feature-major from them (B read transposed).
 void infer_rows(const PackedJob* jobs, int count, int N, int threads) {
   const int ldn = round_up(N, 16);
-  const int mr = gemm_row_block();
+  const int mr = gemm_row_block(), nr = gemm_col_block();
   // the calling thread's ping-pong buffers, two per job, shared with the team
   thread_local std::vector<AlignedVector<float>> bufs_tl;
   std::vector<AlignedVector<float>>& bufs = bufs_tl;  // (a reference: the team must see this thread's)
   if (bufs.size() < static_cast<std::size_t>(2 * count)) bufs.resize(static_cast<std::size_t>(2 * count));
+  std::vector<char> sm_tl(static_cast<std::size_t>(count));
+  std::vector<int> ld_tl(static_cast<std::size_t>(count));
   int layers = 0;
   double macs = 0;
   for (int j = 0; j < count; ++j) {
     const PackedTower& t = *jobs[j].tower;
-    const std::size_t need = static_cast<std::size_t>(t.max_width()) * static_cast<std::size_t>(ldn);
+    const bool sm = t.sample_major(N);
+    sm_tl[static_cast<std::size_t>(j)] = sm;
+    ld_tl[static_cast<std::size_t>(j)] = sm ? round_up(t.max_width(), 16) : ldn;
+    const std::size_t need = sm ? static_cast<std::size_t>(N) * static_cast<std::size_t>(round_up(t.max_width(), 16))
+                                : static_cast<std::size_t>(t.max_width()) * static_cast<std::size_t>(ldn);
     for (int k = 0; k < 2; ++k)
       if (bufs[static_cast<std::size_t>(2 * j + k)].size() < need)
         bufs[static_cast<std::size_t>(2 * j + k)].resize(need);
     layers = std::max(layers, t.num_layers());
     for (int l = 0; l < t.num_layers(); ++l) macs += static_cast<double>(t.layer(l).in) * t.layer(l).out * N;
   }
+  const char* sm = sm_tl.data();
+  const int* ld = ld_tl.data();
+  // job j's units of layer l
+  auto units = [&](int j, int l) {
+    const PackedTower& t = *jobs[j].tower;
+    if (l >= t.num_layers()) return 0;
+    const int out = t.layer(l).out;
+    return sm[j] && l + 1 < t.num_layers() ? (out + nr - 1) / nr : (out + mr - 1) / mr;
+  };
   const bool par = threads > 1 && macs >= kParallelMacs;
 #pragma omp parallel if (par) num_threads(threads)
   {
     const int T = omp_get_num_threads(), tid = omp_get_thread_num();
     for (int l = 0; l < layers; ++l) {
       int total = 0;
-      for (int j = 0; j < count; ++j)
-        if (l < jobs[j].tower->num_layers()) total += (jobs[j].tower->layer(l).out + mr - 1) / mr;
-      // this thread's contiguous share of the row blocks of all jobs' layer l
+      for (int j = 0; j < count; ++j) total += units(j, l);
+      // this thread's contiguous share of the units of all jobs' layer l
       const int b0 = static_cast<int>(static_cast<long>(total) * tid / T);
       const int b1 = static_cast<int>(static_cast<long>(total) * (tid + 1) / T);
       int base = 0;
       for (int j = 0; j < count && base < b1; ++j) {
         const PackedTower& t = *jobs[j].tower;
-        if (l >= t.num_layers()) continue;
-        const PackedTower::Layer& L = t.layer(l);
-        const int nb = (L.out + mr - 1) / mr;
+        const int nb = units(j, l);
         const int lo = std::max(b0, base), hi = std::min(b1, base + nb);
         if (lo < hi) {
+          const PackedTower::Layer& L = t.layer(l);
           const bool last = l + 1 == t.num_layers();
           const float* in = l == 0 ? jobs[j].X : bufs[static_cast<std::size_t>(2 * j + (l - 1) % 2)].data();
-          const int ldin = l == 0 ? jobs[j].ldx : ldn;
+          const int ldin = l == 0 ? jobs[j].ldx : ld[j];
           float* out = last ? jobs[j].Y : bufs[static_cast<std::size_t>(2 * j + l % 2)].data();
-          const int ldout = last ? jobs[j].ldy : ldn;
-          gemm_rows(layer_args(L, N, in, ldin, out, ldout), (lo - base) * mr, std::min(L.out, (hi - base) * mr));
+          const int ldout = last ? jobs[j].ldy : ld[j];
+          if (sm[j] && !last) {
+            sample_major_columns(L, l == 0, in, ldin, N, out, ldout, (lo - base) * nr,
+                                 std::min(L.out, (hi - base) * nr));
+          } else {
+            GemmArgs g = layer_args(L, N, in, ldin, out, ldout);
+            g.trans_b = sm[j] && l > 0;  // the output layer of a sample-major job reads [N][in]
+            gemm_rows(g, (lo - base) * mr, std::min(L.out, (hi - base) * mr));
+          }
         }
         base += nb;
       }
@@ -135,9 +178,29 @@ void PackedTower::pack(const Mlp& net) {
     g.lda = lay.in;
     pack_a_matrix(g, L.a.data(), true);
     L.bias.assign(net.b(l), net.b(l) + lay.out);
+    L.bt.clear();
+    if (l + 1 < net.num_layers() && lay.in <= gemm_max_packed_b_k()) {
+      GemmArgs gb;  // op(B) = Wᵀ: B = W stored [out][in], read transposed
+      gb.trans_b = true;
+      gb.N = lay.out;
+      gb.K = lay.in;
+      gb.B = net.W(l);
+      gb.ldb = lay.in;
+      L.bt.resize(packed_b_size(lay.out, lay.in));
+      pack_b_matrix(gb, L.bt.data());
+    }
   }
+  transposable_ = net.num_layers() > 1;
+  for (int l = 0; l + 1 < net.num_layers(); ++l)
+    transposable_ = transposable_ && !layers_[static_cast<std::size_t>(l)].bt.empty();
   max_width_ = net.max_width();
   valid_ = true;
+}
+
+bool PackedTower::sample_major(int N) const {
+  if (!transposable_ || N <= 0 || N > kPackedRowSplitMax) return false;
+  const int mr = gemm_row_block(), nr = gemm_col_block();
+  return (N + mr - 1) / mr * mr < (N + nr - 1) / nr * nr;
 }
 
 void PackedTower::infer(const float* X, int ldx, int N, float* Y, int ldy, int threads) const {

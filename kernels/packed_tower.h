@@ -19,6 +19,16 @@
 // region: a rollout of 24 samples per step is faster serial than with a fork/join and a barrier per
 // layer on a shared 2-core machine, see docs/TRAINING.md).
 //
+// Sample-major small batches: a micro-kernel block is 12 rows × 32 columns (AVX-512), so a layer
+// run feature-major (rows = units, columns = samples) pads N samples to a multiple of 32, and run
+// sample-major (Yᵀ = Xᵀ·Wᵀ: rows = samples, columns = units) to a multiple of 12. Where the second is
+// less work (N = 24, the paper's rollout: 24 rows instead of 32 columns; N <= 12; 33..36; ...),
+// infer() and packed_infer_group (for N <= kPackedRowSplitMax) run the hidden layers sample-major
+// from a second packed copy of the weights (Wᵀ as B panels, bias per column; threads split their
+// column panels) and the output layer feature-major from the sample-major activations. Every element gets the same FMAs
+// in the same K order as feature-major (a·b = b·a exactly), so the result is bit-identical whatever the schedule
+// (tests/kernels/packed_tower_test.cc, SampleMajor*).
+//
 // packed_infer_group runs several towers on the same N samples in one parallel region, layer by
 // layer in lockstep (one barrier per layer for all of them): the rollout's policy actor, policy
 // critic and instinct actor. Each job's result is the same as its own infer().
@@ -58,13 +68,18 @@ class PackedTower {
     Activation act = Activation::kIdentity;
     AlignedVector<float> a;     // packed_a_size(out, in) floats, pack_a_matrix layout
     AlignedVector<float> bias;  // out floats
+    AlignedVector<float> bt;    // Wᵀ as B panels (packed_b_size(out, in)), hidden layers; empty: none
   };
   const Layer& layer(int l) const { return layers_[static_cast<std::size_t>(l)]; }
+
+  // whether infer() over N samples in one thread runs the hidden layers sample-major (see above)
+  bool sample_major(int N) const;
 
  private:
   std::vector<Layer> layers_;
   int max_width_ = 0;
   bool valid_ = false;
+  bool transposable_ = false;  // every hidden layer has bt
 };
 
 struct PackedJob {

@@ -72,6 +72,15 @@ TEST(BadInput, Dense) {
   g.bias = b;
   g.accumulate = true;
   EXPECT_THAT(message_of([&] { gemm(g); }), HasSubstr("bias must be null when accumulating"));
+  g.accumulate = false;
+  g.bias_cols = b;
+  EXPECT_THAT(message_of([&] { gemm(g); }), HasSubstr("bias and bias_cols are exclusive"));
+  g.bias = nullptr;
+  g.K = gemm_max_packed_b_k() + 1;
+  g.lda = g.K;
+  g.packed_b = b;
+  EXPECT_THAT(message_of([&] { gemm(g); }), HasSubstr("packed_b needs K <= gemm_max_packed_b_k()"));
+  EXPECT_THAT(message_of([&] { pack_b_matrix(g, Y); }), HasSubstr("one K block"));
 }
 
 TEST(BadInput, TowerAndMlp) {

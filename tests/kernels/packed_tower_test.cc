@@ -2,9 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <stdexcept>
 
+#include "kernels/gemm.h"
 #include "kernels/tower.h"
 #include "tests/kernels/test_util.h"
 
@@ -64,6 +66,91 @@ TEST(PackedTower, GroupMatchesSeparateCalls) {
       EXPECT_TRUE(test::bit_equal(gi.data(), yi.data(), yi.size())) << "N=" << N << " threads=" << threads;
     }
   }
+}
+
+// B packed once (pack_b_matrix) with a per-column bias: bit-identical to gemm packing B itself with
+// the bias added the same way, and close to the plain twin (edge sizes: partial panels and blocks)
+TEST(PackedTower, GemmPackedBAndColumnBias) {
+  for (const int M : {1, 12, 25}) {
+    const int N = 45, K = 37;
+    auto A = random_vec(static_cast<std::size_t>(K) * M, 40 + M), W = random_vec(static_cast<std::size_t>(N) * K, 41);
+    auto bias = random_vec(N, 42);
+    AlignedVector<float> pb(packed_b_size(N, K)), c1(static_cast<std::size_t>(M) * 48), c2(c1.size()), cp(c1.size());
+    GemmArgs g;  // C[M][N] = tanh(Aᵀ·Wᵀ + bias_cols): A stored [K][M], W stored [N][K]
+    g.trans_a = true;
+    g.trans_b = true;
+    g.M = M;
+    g.N = N;
+    g.K = K;
+    g.A = A.data();
+    g.lda = M;
+    g.B = W.data();
+    g.ldb = K;
+    g.bias_cols = bias.data();
+    g.act = Activation::kTanh;
+    g.ldc = 48;
+    g.C = c1.data();
+    gemm(g, false);
+    g.C = cp.data();
+    gemm_plain(g);
+    pack_b_matrix(g, pb.data());
+    GemmArgs h = g;
+    h.B = nullptr;
+    h.packed_b = pb.data();
+    h.C = c2.data();
+    gemm(h, false);
+    EXPECT_TRUE(test::bit_equal(c1.data(), c2.data(), c1.size())) << "M=" << M;
+    EXPECT_LT(test::max_rel_err(c1.data(), cp.data(), c1.size(), 1e-3), 5e-6) << "M=" << M;
+  }
+}
+
+// every batch size up to 72 (sample-major where it pads less: N <= 12, 13..24, 33..36, 37..48, 65..72)
+// and odd widths (partial panels, row blocks, leading dimensions), on 1, 2 and 4 threads: bit-identical
+// to tower_infer, alone and in a group
+TEST(PackedTower, SampleMajorSmallBatchesBitIdentical) {
+  Mlp a({29, 40, 53, 3}, Activation::kTanh, Activation::kTanh),
+      c({29, 40, 1}, Activation::kTanh, Activation::kIdentity);
+  a.init(5, 0);
+  c.init(5, 1);
+  const PackedTower ta(a), tc(c);
+  int sample_major = 0;
+  for (int N = 1; N <= 72; ++N) {
+    sample_major += ta.sample_major(N);
+    const int ldx = N + 3;
+    auto X = random_vec(static_cast<std::size_t>(29) * ldx, 50 + N);
+    AlignedVector<float> ra(3 * static_cast<std::size_t>(N)), rc(static_cast<std::size_t>(N)), ya(ra.size()),
+        yc(rc.size());
+    tower_infer(a, X.data(), ldx, N, ra.data(), N);
+    tower_infer(c, X.data(), ldx, N, rc.data(), N);
+    ta.infer(X.data(), ldx, N, ya.data(), N, 1);
+    EXPECT_TRUE(test::bit_equal(ya.data(), ra.data(), ra.size())) << "N=" << N;
+    std::fill(ya.begin(), ya.end(), 0.0f);
+    const PackedJob jobs[] = {{&ta, X.data(), ldx, ya.data(), N}, {&tc, X.data(), ldx, yc.data(), N}};
+    packed_infer_group(jobs, 2, N, 1);
+    EXPECT_TRUE(test::bit_equal(ya.data(), ra.data(), ra.size())) << "group N=" << N;
+    EXPECT_TRUE(test::bit_equal(yc.data(), rc.data(), rc.size())) << "group N=" << N;
+  }
+  if (gemm_row_block() < gemm_col_block()) {
+    EXPECT_GT(sample_major, 30);  // SIMD builds take that path
+  }
+  // split over 2 and 4 threads (column panels of the sample-major layers, row blocks of the output)
+  Mlp big({29, 200, 150, 3}, Activation::kTanh, Activation::kTanh);
+  big.init(5, 3);
+  const PackedTower tb(big);
+  for (int N : {1, 5, 12, 13, 24, 33, 36, 48, 70}) {
+    auto X = random_vec(static_cast<std::size_t>(29) * N, 60 + N);
+    AlignedVector<float> r(3 * static_cast<std::size_t>(N)), y(r.size());
+    tower_infer(big, X.data(), N, N, r.data(), N);
+    for (int threads : {1, 2, 4}) {
+      std::fill(y.begin(), y.end(), 0.0f);
+      tb.infer(X.data(), N, N, y.data(), N, threads);
+      EXPECT_TRUE(test::bit_equal(y.data(), r.data(), r.size())) << "N=" << N << " threads=" << threads;
+    }
+  }
+  // a one-layer tower has no hidden layer to run sample-major
+  Mlp one({29, 3}, Activation::kTanh, Activation::kIdentity);
+  one.init(5, 2);
+  EXPECT_FALSE(PackedTower(one).sample_major(8));
 }
 
 // the packed copy does not follow the Mlp: stale until pack() again; invalidate() makes infer throw
