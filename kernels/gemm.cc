@@ -302,6 +302,10 @@ void pack_b_matrix(const GemmArgs& g, float* out) {
   require_positive(g.N, "pack_b_matrix", "N");
   require_positive(g.K, "pack_b_matrix", "K");
   require(g.K <= kKFull, "pack_b_matrix", "K must be <= gemm_max_packed_b_k() (one K block)");
+  if (!g.trans_b)
+    require_matrix(g.B, g.K, g.N, g.ldb, "pack_b_matrix", "B");
+  else
+    require_matrix(g.B, g.N, g.K, g.ldb, "pack_b_matrix", "B (transposed)");
   pack_b(g, 0, g.K, 0, g.N, out);
 }
 

@@ -94,17 +94,21 @@ void infer_rows(const PackedJob* jobs, int count, int N, int threads) {
   thread_local std::vector<AlignedVector<float>> bufs_tl;
   std::vector<AlignedVector<float>>& bufs = bufs_tl;  // (a reference: the team must see this thread's)
   if (bufs.size() < static_cast<std::size_t>(2 * count)) bufs.resize(static_cast<std::size_t>(2 * count));
-  std::vector<char> sm_tl(static_cast<std::size_t>(count));
-  std::vector<int> ld_tl(static_cast<std::size_t>(count));
+  // per job: sample-major or not, and the leading dimension of its activations (also shared)
+  thread_local std::vector<char> sm_tl;
+  thread_local std::vector<int> ld_tl;
+  sm_tl.resize(static_cast<std::size_t>(count));
+  ld_tl.resize(static_cast<std::size_t>(count));
   int layers = 0;
   double macs = 0;
   for (int j = 0; j < count; ++j) {
     const PackedTower& t = *jobs[j].tower;
     const bool sm = t.sample_major(N);
+    const int ldj = sm ? round_up(t.max_width(), 16) : ldn;
     sm_tl[static_cast<std::size_t>(j)] = sm;
-    ld_tl[static_cast<std::size_t>(j)] = sm ? round_up(t.max_width(), 16) : ldn;
-    const std::size_t need = sm ? static_cast<std::size_t>(N) * static_cast<std::size_t>(round_up(t.max_width(), 16))
-                                : static_cast<std::size_t>(t.max_width()) * static_cast<std::size_t>(ldn);
+    ld_tl[static_cast<std::size_t>(j)] = ldj;
+    // [N][ldj] sample-major, [max_width][ldn] feature-major
+    const std::size_t need = static_cast<std::size_t>(sm ? N : t.max_width()) * static_cast<std::size_t>(ldj);
     for (int k = 0; k < 2; ++k)
       if (bufs[static_cast<std::size_t>(2 * j + k)].size() < need)
         bufs[static_cast<std::size_t>(2 * j + k)].resize(need);
