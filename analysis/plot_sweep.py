@@ -68,6 +68,24 @@ def pareto_front(points):
     return front
 
 
+def place_labels(fig, ax, labels):
+    """Each (text, x, y) beside its point, moved up or down in steps of a line until its box overlaps
+    no label placed before it (greedy, in display coordinates; the axes limits are final here)."""
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    placed = []
+    for text, x, y in labels:
+        ann = None
+        for k in (0, 1, -1, 2, -2, 3, -3, 4, -4, 5, -5, 6):
+            if ann is not None:
+                ann.remove()
+            ann = ax.annotate(text, (x, y), fontsize=8, xytext=(5, 3 + 11 * k), textcoords="offset points")
+            box = ann.get_window_extent(renderer).expanded(1.0, 1.1)
+            if not any(box.overlaps(b) for b in placed):
+                break
+        placed.append(ann.get_window_extent(renderer))
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("table")
@@ -91,21 +109,16 @@ def main():
     # Pareto plot
     fig, ax = plt.subplots(figsize=(7.5, 5.5))
     pts = []
-    means_x = [np.mean([num(r["training_collisions"]) for r in rs]) for rs in groups.values()]
-    means_y = [np.mean([num(r["eval_reward_median"]) for r in rs]) for rs in groups.values()]
-    xspan = max(1e-9, max(means_x) - min(means_x)) if means_x else 1.0
-    yspan = max(1e-9, max(means_y) - min(means_y)) if means_y else 1.0
+    labels = []
     for i, (setting, rs) in enumerate(groups.items()):
         c = np.array([num(r["training_collisions"]) for r in rs])
         y = np.array([num(r["eval_reward_median"]) for r in rs])
         pts.append((float(np.mean(c)), float(np.mean(y)), i))
         ax.errorbar(np.mean(c), np.mean(y), xerr=[[np.mean(c) - c.min()], [c.max() - np.mean(c)]],
                     yerr=[[np.mean(y) - y.min()], [y.max() - np.mean(y)]], fmt="o", ms=5, alpha=0.8, capsize=2)
-        # labels with the paper's letters where they exist; points closer than a few percent of the
-        # axes get their labels stacked apart
-        text = ", ".join(f"{SHORT.get(k, k.split('.')[-1])}={v}" for k, v in zip(keys, setting))
-        near = sum(1 for (px, py, _) in pts[:-1] if abs(px - pts[-1][0]) < 0.04 * xspan and abs(py - pts[-1][1]) < 0.06 * yspan)
-        ax.annotate(text, (np.mean(c), np.mean(y)), fontsize=8, xytext=(5, 3 + 11 * near), textcoords="offset points")
+        # labels with the paper's letters where they exist
+        labels.append((", ".join(f"{SHORT.get(k, k.split('.')[-1])}={v}" for k, v in zip(keys, setting)),
+                       float(np.mean(c)), float(np.mean(y))))
     front = pareto_front(pts)
     ax.plot([p[0] for p in front], [p[1] for p in front], "k--", lw=1, label="Pareto front")
     seeds = OrderedDict((r["seed"], r) for r in rows)
@@ -118,6 +131,7 @@ def main():
     ax.set_title("IR²L on Buttons: collisions vs reward per setting")
     ax.legend(fontsize=8)
     fig.tight_layout()
+    place_labels(fig, ax, labels)
     fig.savefig(os.path.join(out, "pareto.png"), dpi=120)
     plt.close(fig)
     written = ["pareto.png"]

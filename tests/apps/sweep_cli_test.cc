@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/apps/recording_test_util.h"
 #include "tests/csv_table.h"
 
 namespace {
@@ -116,6 +117,18 @@ TEST_F(SweepCli, ShardsAndMergeGiveThePlainTable) {
   const Result r = run("sweep --merge " + s1 + " " + s2 + " --out " + m);
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(table_without_wall(m), table_without_wall(dir("plain")));
+}
+
+// analysis/plot_sweep.py on the 2 x 2 table: the Pareto plot and the heatmap, both real figures
+TEST_F(SweepCli, PlotSweepDrawsParetoAndHeatmap) {
+  if (!ir2l::apps::testing::have_plotting_python()) GTEST_SKIP() << "no /usr/bin/python3 with numpy, h5py, matplotlib";
+  const fs::path out = dir("plots");
+  const std::string plot = "/usr/bin/python3 " + std::string(IR2L_SOURCE_DIR) + "/analysis/plot_sweep.py " +
+                           (dir("plain") / "sweep.csv").string() + " --out " + out.string() + " >/dev/null";
+  ASSERT_EQ(std::system(plot.c_str()), 0);
+  const std::string check = "/usr/bin/python3 " + std::string(IR2L_APPS_TEST_DIR) + "/check_png.py " +
+                            (out / "pareto.png").string() + " " + (out / "heatmap.png").string();
+  EXPECT_EQ(std::system(check.c_str()), 0);
 }
 
 TEST_F(SweepCli, MpiFlagErrorsAreOneLineAndExit2) {
