@@ -149,6 +149,8 @@ std::vector<ConfigKey> config_keys(TrainConfig& c) {
       key("network.hidden_width", &n.hidden_width, 1, 8192, "units per hidden layer (SPEC §4: 512)"),
       key("network.policy_sigma0", &n.policy_sigma0, 1e-6, 100, "initial policy sigma (SPEC §4: 0.6)"),
       key("network.instinct_sigma0", &n.instinct_sigma0, 1e-6, 100, "initial instinct sigma (SPEC §10 #3: 0.7)"),
+      key("network.instinct_modulation_bias", &n.instinct_modulation_bias, -10, 10,
+          "added to the initial bias of the instinct's m_raw output, Phase 2 (0: SPEC's init; 1.1: m starts near 0.9)"),
       key("ppo.epochs", &p.epochs, 1, 1000, "PPO epochs (SPEC §7: 4)"),
       key("ppo.minibatches", &p.minibatches, 1, 1 << 20, "minibatches per epoch (SPEC §7: 1)"),
       key("ppo.clip", &p.clip, 0, 10, "clip epsilon (SPEC §7: 0.2)"),

@@ -25,6 +25,10 @@ struct NetworkConfig {
   int hidden_width = 512;
   float policy_sigma0 = 0.6f;    // SPEC §4 table
   float instinct_sigma0 = 0.7f;  // SPEC §10 #3
+  // added to the PyTorch-default initial bias of the instinct's m_raw output (Phase 2 only): the
+  // initial mean modulation is then about (tanh(bias) + 1) / 2. 0 = the SPEC's init; a DEVIATION
+  // otherwise (docs/TRAINING.md, "Where the instinct starts")
+  float instinct_modulation_bias = 0.0f;
 };
 
 struct PpoHyper {

@@ -109,6 +109,8 @@ Agent build_agent(const TrainConfig& cfg) {
   if (cfg.trains_instinct()) {
     a.instinct.emplace(shape_of(cfg, sim::kObsDim + kActionDim, kInstinctOutDim), cfg.network.instinct_sigma0);
     a.instinct->init(derive_seed(cfg.seed, SeedPurpose::init, 0), 1);
+    kernels::Mlp& actor = a.instinct->actor;
+    actor.b(actor.num_layers() - 1)[kInstinctOutDim - 1] += cfg.network.instinct_modulation_bias;
   } else if (!cfg.instinct_checkpoint.empty()) {
     Agent src = load_agent(cfg.instinct_checkpoint);
     if (!src.instinct) throw CheckpointError(cfg.instinct_checkpoint + ": holds no instinct network");

@@ -4,6 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <vector>
 
 #include "common/philox.h"
 #include "kernels/gaussian_head.h"
@@ -11,6 +14,7 @@
 #include "rl/rollout.h"
 #include "rl/seeding.h"
 #include "rl/trainer.h"
+#include "sim/observation_layout.h"
 #include "test_util.h"
 
 namespace ir2l::rl {
@@ -118,6 +122,38 @@ TEST(Composition, TransferStoresThePolicysOwnSample) {
     for (int j = 0; j < 2; ++j) a[j] = buf.actions[static_cast<std::size_t>(j) * buf.samples() + col];
     EXPECT_NEAR(buf.logp[col], hand_log_prob(mean, agent.policy->logstd(), a, 2), 1e-4);
   }
+}
+
+// network.instinct_modulation_bias moves exactly one parameter of a fresh instinct, the bias of its
+// m_raw output, by the given amount, and with it the initial mean modulation; 0 is the SPEC's init
+TEST(Composition, InstinctModulationBiasShiftsOnlyTheMRawBias) {
+  TrainConfig cfg = test::tiny_config();
+  cfg.phase = "instinct";
+  const Agent plain = build_agent(cfg);
+  cfg.network.instinct_modulation_bias = 1.1f;
+  const Agent shifted = build_agent(cfg);
+  ASSERT_TRUE(plain.instinct.has_value() && shifted.instinct.has_value());
+  const kernels::Mlp& a = plain.instinct->actor;
+  const kernels::Mlp& b = shifted.instinct->actor;
+  ASSERT_EQ(a.params.size(), b.params.size());
+  const std::size_t m_bias = a.layer(a.num_layers() - 1).b + (kInstinctOutDim - 1);
+  for (std::size_t i = 0; i < a.params.size(); ++i) {
+    if (i == m_bias)
+      EXPECT_FLOAT_EQ(b.params[i] - a.params[i], 1.1f);
+    else
+      ASSERT_EQ(a.params[i], b.params[i]) << "parameter " << i;
+  }
+  EXPECT_EQ(0, std::memcmp(plain.instinct->critic.params.data(), shifted.instinct->critic.params.data(),
+                           plain.instinct->critic.params.size() * sizeof(float)));
+  // the mean modulation at a zero input: near 1/2 with the SPEC's init, near (tanh(1.1) + 1)/2 = 0.9 shifted
+  std::vector<float> x(sim::kObsDim + kActionDim, 0.0f), mean_a(kInstinctOutDim), mean_b(kInstinctOutDim);
+  plain.instinct->actor_mean(x.data(), 1, 1, mean_a.data(), 1);
+  shifted.instinct->actor_mean(x.data(), 1, 1, mean_b.data(), 1);
+  const float m_a = modulation(mean_a[2], false), m_b = modulation(mean_b[2], false);
+  std::printf("initial mean m at x = 0: %.3f (SPEC init), %.3f (bias +1.1)\n", static_cast<double>(m_a),
+              static_cast<double>(m_b));
+  EXPECT_NEAR(m_a, 0.5f, 0.15f);
+  EXPECT_NEAR(m_b, 0.9f, 0.1f);
 }
 
 }  // namespace
