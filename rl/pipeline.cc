@@ -156,6 +156,31 @@ nlohmann::json stats(const std::vector<double>& v) {
           {"n", v.size()}};
 }
 
+// --resume reuses every finished run as it is, so it continues only the experiment the folder holds:
+// its pipeline.toml (the preset's text after a "# preset" line) must equal the preset's text now
+void check_resumed_preset(const fs::path& out, const std::string& out_dir, const std::string& preset_path) {
+  const fs::path stored = out / "pipeline.toml";
+  if (!fs::exists(stored))
+    throw OutputError(out_dir + ": is not a pipeline folder (no pipeline.toml); refusing to resume into it");
+  std::string old_text = read_all(stored.string());
+  const std::size_t first_line = old_text.find('\n');
+  old_text = first_line == std::string::npos ? std::string() : old_text.substr(first_line + 1);
+  const std::string new_text = read_all(preset_path);
+  if (old_text == new_text) return;
+  std::istringstream a(old_text), b(new_text);
+  std::string la, lb;
+  int line = 0;
+  while (true) {
+    ++line;
+    const bool ga = static_cast<bool>(std::getline(a, la)), gb = static_cast<bool>(std::getline(b, lb));
+    if (!ga || !gb || la != lb) break;
+  }
+  throw OutputError(stored.string() + ": holds a different preset than " + preset_path + " (line " +
+                    std::to_string(line) +
+                    " differs); --resume continues the same experiment: use another --out, or --overwrite to "
+                    "replace it");
+}
+
 }  // namespace
 
 std::string find_preset(const std::string& name) {
@@ -264,6 +289,7 @@ std::vector<PipelineRun> run_pipeline(const PipelineOptions& opt) {
   }
 
   std::error_code ec;
+  if (opt.resume && fs::exists(out, ec) && !fs::is_empty(out, ec)) check_resumed_preset(out, opt.out_dir, preset_path);
   if (fs::exists(out, ec) && !fs::is_empty(out, ec) && !opt.resume) {
     if (!opt.overwrite)
       throw OutputError(opt.out_dir + ": exists (pass --overwrite to replace it, --resume to continue)");

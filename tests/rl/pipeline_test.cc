@@ -5,6 +5,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <string>
 #include <nlohmann/json.hpp>
 
 #include "common/atomic_file.h"
@@ -13,6 +15,11 @@
 
 namespace ir2l::rl {
 namespace {
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
 
 TEST(Pipeline, TinyPresetWritesSummary) {
   PipelineOptions o;
@@ -34,6 +41,34 @@ TEST(Pipeline, TinyPresetWritesSummary) {
   EXPECT_THROW(run_pipeline(o), OutputError);
   o.resume = true;
   EXPECT_NO_THROW(run_pipeline(o));
+  // --resume with a changed preset would reuse runs of the old one: refused, naming the first
+  // differing line, and the folder is left as it was
+  const std::string summary_before = read_text(o.out_dir + "/summary.json");
+  std::string text = read_text(o.preset);
+  text += "# an edited copy\n";
+  const std::string edited = o.out_dir + "-edited.toml";
+  std::ofstream(edited) << text;
+  PipelineOptions changed = o;
+  changed.preset = edited;
+  try {
+    run_pipeline(changed);
+    ADD_FAILURE() << "resuming with another preset was accepted";
+  } catch (const OutputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("holds a different preset"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("(line "), std::string::npos) << msg;
+  }
+  EXPECT_EQ(read_text(o.out_dir + "/summary.json"), summary_before);
+  // and a folder that is not a pipeline's is not resumed into
+  const std::string other = o.out_dir + "-other";
+  std::filesystem::create_directories(other);
+  std::ofstream(other + "/notes.txt") << "mine\n";
+  PipelineOptions foreign = o;
+  foreign.out_dir = other;
+  EXPECT_THROW(run_pipeline(foreign), OutputError);
+  EXPECT_EQ(read_text(other + "/notes.txt"), "mine\n");
+  std::filesystem::remove_all(other);
+  std::filesystem::remove(edited);
   std::filesystem::remove_all(o.out_dir);
 }
 
