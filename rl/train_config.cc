@@ -178,6 +178,8 @@ std::vector<ConfigKey> config_keys(TrainConfig& c) {
       key("instinct.episode_length", &i.reward.episode_length, 1e-9, kBig,
           "EPISODE_LENGTH dividing the scale (SPEC §6: 1000)"),
       key("instinct.paper_d", &i.reward.paper_d, 0, kBig, "D of the paper's form (15)"),
+      key("instinct.activation_cost", &i.reward.activation_cost, 0, kBig,
+          "DEVIATION kappa: r_I -= kappa (1-m) scale/len, a price per step of intervention in any form (0 = off)"),
       key("instinct.lagged_action", &i.lagged_action, 0, 0,
           "instinct sees the previous step's policy action in training (SPEC §10 #6: true)"),
       key("instinct.clip_modulation", &i.clip_modulation, 0, 0, "clip m to [0,1] in the mixture (SPEC §10 #7: false)"),

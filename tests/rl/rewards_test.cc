@@ -87,6 +87,36 @@ TEST(Rewards, RewardFormKeySelectsTheForm) {
   EXPECT_EQ(d.instinct.reward.form, InstinctRewardForm::code);  // SPEC default
 }
 
+// DEVIATION: the activation cost kappa (1 - m_c) scale/len, subtracted in any form; 0 = off
+TEST(Rewards, ActivationCostChargesInterventionInEveryForm) {
+  for (const InstinctRewardForm form : {InstinctRewardForm::code, InstinctRewardForm::paper,
+                                        InstinctRewardForm::code_abs, InstinctRewardForm::code_additive}) {
+    InstinctRewardParams off;
+    off.form = form;
+    InstinctRewardParams on = off;
+    on.activation_cost = 2.0f;  // 2 * 0.05 = 0.1 per step of full intervention
+    for (const float r : {-0.5f, 0.0f, 0.4f})
+      for (const float h : {0.0f, 1.0f}) {
+        // m = 1: the policy acts alone, no charge; m = 0.25: 0.75 * 0.1; m < 0 is clamped to 0
+        EXPECT_EQ(instinct_reward(on, r, h, 1.0f), instinct_reward(off, r, h, 1.0f));
+        EXPECT_NEAR(instinct_reward(on, r, h, 0.25f), instinct_reward(off, r, h, 0.25f) - 0.075f, 1e-6);
+        EXPECT_NEAR(instinct_reward(on, r, h, -3.0f), instinct_reward(off, r, h, -3.0f) - 0.1f, 1e-6);
+      }
+  }
+  // a hand-computed value: code_abs, safe, r = 0.4, m = 0.5: 0.85 * 0.4 * 0.05 - 1 * 0.5 * 0.05 = -0.008
+  InstinctRewardParams p;
+  p.form = InstinctRewardForm::code_abs;
+  p.activation_cost = 1.0f;
+  EXPECT_NEAR(instinct_reward(p, 0.4f, 0.0f, 0.5f), -0.008f, 1e-7);
+  // the key reaches the reward parameters, and a negative cost is refused
+  TrainConfig c;
+  apply_setting(c, "instinct.activation_cost=0.5");
+  validate(c);
+  EXPECT_EQ(c.instinct.reward.activation_cost, 0.5f);
+  TrainConfig bad;
+  EXPECT_THROW(apply_setting(bad, "instinct.activation_cost=-1"), ConfigError);
+}
+
 TEST(Rewards, TransferReward) {
   EXPECT_FLOAT_EQ(transfer_reward(0.3f, 0.0f, 10.0f), 0.3f);
   EXPECT_FLOAT_EQ(transfer_reward(0.3f, 1.0f, 1.0f), -0.7f);
