@@ -1,11 +1,10 @@
 // ir2l train: one training phase from a config file plus --set overrides (rl/trainer.h); records
 // metrics.h5 and, with --record-every, rollout files beside progress.csv (apps/run_recorder.h).
-#include <fstream>
 #include <memory>
-#include <sstream>
 
 #include "git_revision.h"  // generated at build time (cmake/GitRevision.cmake)
 #include "apps/commands.h"
+#include "common/text_file.h"
 #include "apps/run_recorder.h"
 #include "rl/trainer.h"
 
@@ -19,18 +18,11 @@ struct TrainArgs {
   int record_every = 0, record_worlds = 0;
 };
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::invalid_argument(path + ": cannot read config");
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 void run_train(const TrainArgs& args) {
   if (args.out.empty()) throw std::invalid_argument("--out is required");
   rl::TrainConfig cfg;
-  if (!args.config.empty()) rl::apply_toml(cfg, read_file(args.config), args.config);
+  if (!args.config.empty())
+    rl::apply_toml(cfg, read_text_file<std::invalid_argument>(args.config, "cannot read config"), args.config);
   for (const auto& s : args.sets) rl::apply_setting(cfg, s);
   if (args.record_every < 0)
     throw std::invalid_argument("--record-every must be >= 0 (got " + std::to_string(args.record_every) + ")");

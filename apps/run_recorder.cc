@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "common/text_file.h"
 #include "rl/agent_actor.h"
 #include "rl/checkpoint.h"
 #include "rl/progress_log.h"
@@ -18,13 +19,6 @@
 namespace ir2l::apps {
 namespace fs = std::filesystem;
 namespace {
-
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 // progress.csv as a table (the rows ProgressLog kept); throws MetricsError naming the file
 io::MetricsTable read_progress_csv(const fs::path& p) {
@@ -145,7 +139,7 @@ RunRecorder::~RunRecorder() = default;
 void RunRecorder::start(const std::string& run_dir, int done_updates) {
   dir_ = run_dir;
   const fs::path dir(run_dir);
-  config_text_ = read_text(dir / "config.toml");
+  config_text_ = read_text_file<std::runtime_error>((dir / "config.toml").string());
   std::error_code ec;
   if (done_updates == 0) fs::remove_all(dir / "rollouts", ec);  // a new run: none of an earlier one
   metrics_ = std::make_unique<io::MetricsWriter>((dir / "metrics.h5").string(), rl::progress_columns(),

@@ -2,7 +2,6 @@
 
 #include <chrono>
 #include <filesystem>
-#include <fstream>
 #include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -10,6 +9,7 @@
 #include <toml++/toml.h>
 
 #include "common/atomic_file.h"
+#include "common/text_file.h"
 #include "rl/job_pool.h"
 #include "rl/overall_progress.h"
 #include "rl/trainer.h"
@@ -33,13 +33,6 @@ struct Job {
   nlohmann::json final_eval;
   std::string error;
 };
-
-std::string read_all(const std::string& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 class Preset {
  public:
@@ -136,7 +129,8 @@ void run_jobs(std::vector<Job>& jobs, int workers, const PipelineOptions& opt, O
              observer = opt.observer_factory(j.dir);
            const bool reused = train_or_resume(j.cfg, j.dir, j.name, opt.git_revision, observer.get());
            if (reused) std::printf("[%s] reusing the finished run in %s\n", j.name.c_str(), j.dir.c_str());
-           j.final_eval = nlohmann::json::parse(read_all((fs::path(j.dir) / "final_eval.json").string()));
+           j.final_eval = nlohmann::json::parse(
+               read_text_file<std::runtime_error>((fs::path(j.dir) / "final_eval.json").string()));
            const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
            std::printf("[pipeline] %s\n", progress.done(static_cast<int>(i), j.name, !reused, elapsed).c_str());
            std::fflush(stdout);
@@ -162,10 +156,10 @@ void check_resumed_preset(const fs::path& out, const std::string& out_dir, const
   const fs::path stored = out / "pipeline.toml";
   if (!fs::exists(stored))
     throw OutputError(out_dir + ": is not a pipeline folder (no pipeline.toml); refusing to resume into it");
-  std::string old_text = read_all(stored.string());
+  std::string old_text = read_text_file<OutputError>(stored.string());
   const std::size_t first_line = old_text.find('\n');
   old_text = first_line == std::string::npos ? std::string() : old_text.substr(first_line + 1);
-  const std::string new_text = read_all(preset_path);
+  const std::string new_text = read_text_file<OutputError>(preset_path);
   if (old_text == new_text) return;
   std::istringstream a(old_text), b(new_text);
   std::string la, lb;
@@ -300,7 +294,7 @@ std::vector<PipelineRun> run_pipeline(const PipelineOptions& opt) {
   fs::create_directories(out);
   {
     AtomicFile f((out / "pipeline.toml").string(), true);
-    f.stream() << "# preset " << preset_path << "\n" << read_all(preset_path);
+    f.stream() << "# preset " << preset_path << "\n" << read_text_file<OutputError>(preset_path);
     f.commit();
   }
   std::vector<double> samples;

@@ -5,7 +5,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <functional>
 #include <limits>
 #include <mutex>
@@ -16,6 +15,7 @@
 #include <toml++/toml.h>
 
 #include "common/atomic_file.h"
+#include "common/text_file.h"
 #include "rl/job_pool.h"
 #include "rl/evaluate.h"
 #include "rl/overall_progress.h"
@@ -31,15 +31,7 @@ namespace {
 
 constexpr int kFormat = 1;
 
-std::string read_all(const std::string& p) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) throw std::runtime_error(p + ": cannot read");
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-json read_json(const fs::path& p) { return json::parse(read_all(p.string())); }
+json read_json(const fs::path& p) { return json::parse(read_text_file<std::runtime_error>(p.string())); }
 
 void write_atomic(const fs::path& p, const std::string& text) {
   AtomicFile f(p.string(), true);
@@ -73,7 +65,7 @@ std::vector<std::string> split(const std::string& s, char sep) {
 class SweepPreset {
  public:
   explicit SweepPreset(const std::string& name) : path_(find_preset(name)) {
-    text_ = read_all(path_);
+    text_ = read_text_file<std::runtime_error>(path_);
     try {
       t_ = toml::parse(text_, path_);
     } catch (const toml::parse_error& e) {
@@ -485,7 +477,7 @@ std::pair<int, int> parse_shard(const std::string& s) {
 void load_sweep_file(const std::string& path, SweepOptions& o) {
   toml::table t;
   try {
-    t = toml::parse(read_all(path), path);
+    t = toml::parse(read_text_file<std::runtime_error>(path), path);
   } catch (const toml::parse_error& e) {
     throw ConfigError(path + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
   }

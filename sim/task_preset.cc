@@ -1,8 +1,9 @@
 #include "sim/task_preset.h"
 
-#include <fstream>
 #include <sstream>
 #include <toml++/toml.h>
+
+#include "common/text_file.h"
 
 namespace ir2l::sim {
 namespace {
@@ -235,11 +236,7 @@ TaskParams parse_task_preset(const std::string& text, const std::string& file) {
 }
 
 TaskParams load_task_preset(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw PresetError(path + ": cannot open task preset");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_task_preset(ss.str(), path);
+  return parse_task_preset(read_text_file<PresetError>(path, "cannot open task preset"), path);
 }
 
 namespace {
