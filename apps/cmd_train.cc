@@ -4,8 +4,8 @@
 
 #include "git_revision.h"  // generated at build time (cmake/GitRevision.cmake)
 #include "apps/commands.h"
-#include "common/text_file.h"
 #include "apps/run_recorder.h"
+#include "common/text_file.h"
 #include "rl/trainer.h"
 
 namespace ir2l::apps {
