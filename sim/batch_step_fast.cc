@@ -123,11 +123,21 @@ inline void sparse_lidar_target(const Scratch& scr, float (&world_bins)[B][kLida
   }
 }
 
-inline void clear_bins(Scratch& sc) {
+// Zeroes 16 x 16 floats. Written as a plain loop, GCC turns it into a call to memset (rep stosb
+// plus a vzeroupper per call: ~6 % of a Task Goal step at six calls per block, perf); sixteen
+// vector stores cost a few cycles.
+inline void zero_bins(float (&bins)[kLidarBins][B]) {
+#if defined(__AVX512F__) && !defined(IR2L_FORCE_SCALAR)
+  static_assert(B == 16, "one zmm per row");
+  for (int b = 0; b < kLidarBins; ++b) _mm512_storeu_ps(bins[b], _mm512_setzero_ps());
+#else
   for (int b = 0; b < kLidarBins; ++b)
 #pragma omp simd
-    for (int i = 0; i < B; ++i) sc.bins[b][i] = 0.0f;
+    for (int i = 0; i < B; ++i) bins[b][i] = 0.0f;
+#endif
 }
+
+inline void clear_bins(Scratch& sc) { zero_bins(sc.bins); }
 
 // One observation row of a block (16 floats, one cache line). With `stream`, a non-temporal store:
 // the 92 rows are 92 write streams, too many to keep in cache, and a full-line streaming store
@@ -525,7 +535,9 @@ void BatchEnv::step_fast(const float* actions, const StepOutput& out) {
       store_bins(sc, obs, kObsGoalLidar, ustride, stream);
       // hazards lidar: short range, so most (world, hazard) pairs are out of range; only the
       // pairs in range are binned, per world
-      float world_bins[B][kLidarBins] = {};
+      static_assert(B == kLidarBins, "world_bins is [world][bin]; zero_bins takes [bin][world]");
+      float world_bins[B][kLidarBins];
+      zero_bins(world_bins);
       for (int k = 0; k < p.hazards_num; ++k) {
         ego(sc, hazard_x + k * B, hazard_y + k * B, rx, ry, cf, sf);
         sparse_lidar_target(sc, world_bins, p.hazard_lidar_max_m, p.lidar_alias);
