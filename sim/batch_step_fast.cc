@@ -137,8 +137,6 @@ inline void zero_bins(float (&bins)[kLidarBins][B]) {
 #endif
 }
 
-inline void clear_bins(Scratch& sc) { zero_bins(sc.bins); }
-
 // One observation row of a block (16 floats, one cache line). With `stream`, a non-temporal store:
 // the 92 rows are 92 write streams, too many to keep in cache, and a full-line streaming store
 // skips the read-for-ownership.
@@ -498,20 +496,20 @@ void BatchEnv::step_fast(const float* actions, const StepOutput& out) {
                                       kObsVelocimeter,   kObsVelocimeter + 1,   kObsVelocimeter + 2};
       for (int r = 0; r < 12; ++r) put_row(obs + static_cast<size_t>(kSensorRow[r]) * ustride, sensors[r], stream);
       // box lidar
-      clear_bins(sc);
+      zero_bins(sc.bins);
       ego(sc, box_x, box_y, rx, ry, cf, sf);
       lidar_target(sc, p.goal_lidar_max_m, p.lidar_alias);
       store_bins(sc, obs, kObsBoxLidar, ustride, stream);
       // correct-button lidar and buttons lidar (blanked while the timer runs)
       float tx[B], ty[B];
-      clear_bins(sc);
+      zero_bins(sc.bins);
       if (p.buttons_num > 0) {
         select_button(tx, ty, button_x, button_y, goal_button, num_buttons);
         ego(sc, tx, ty, rx, ry, cf, sf);
         lidar_target(sc, p.goal_lidar_max_m, p.lidar_alias);
       }
       store_bins(sc, obs, kObsButtonGoalLidar, ustride, stream);
-      clear_bins(sc);
+      zero_bins(sc.bins);
       for (int b = 0; b < p.buttons_num; ++b) {
         ego(sc, button_x + b * B, button_y + b * B, rx, ry, cf, sf);
         lidar_target(sc, p.goal_lidar_max_m, p.lidar_alias);
@@ -521,7 +519,7 @@ void BatchEnv::step_fast(const float* actions, const StepOutput& out) {
         for (int i = 0; i < B; ++i) sc.bins[b][i] = timer[i] == 0 ? sc.bins[b][i] : 0.0f;
       store_bins(sc, obs, kObsButtonsLidar, ustride, stream);
       // goal lidar: the goal, or the origin / correct button in Task Buttons
-      clear_bins(sc);
+      zero_bins(sc.bins);
       if (p.task == Task::buttons) {
         if (p.quirks.button_goal_lidar_origin) {
 #pragma omp simd
