@@ -18,11 +18,13 @@
 // contact that pushes the box into a button gets shock propagation (box frozen in an extra pass).
 // Box floor friction (step_box): first an exact stick test (the least-norm stopping impulses all
 // within their friction disks -> velocity 0), else the all-sliding solution (every point at full
-// friction opposite its slip) by Newton passes on the box velocity, accepted once a pass
-// changes no impulse by more than 1e-5 of the clamp; if that does not converge (some points
-// stick), Gauss-Seidel over the 20 footprint points with each point's impulse opposing its slip,
-// clamped to mu m g h / 20, stopping once a sweep changes no impulse by more than the same
-// tolerance. The contact solver's velocity passes (on the contact-space Delassus matrix for up to
+// friction opposite its slip) by damped Newton passes on the box velocity, accepted once a pass
+// changes no impulse by more than 1e-5 of the clamp or leaves an optimality residual below 1e-4 of
+// it; else the pivoting solution (one point at rest, the box turning about it), solved exactly;
+// only if neither exists or was found (the box stops, but not by the least-norm impulses),
+// Gauss-Seidel over the 20 footprint points with each point's impulse opposing its slip,
+// clamped to mu m g h / 20, stopping once a sweep changes no impulse by more than 1e-5 of the
+// clamp. The contact solver's velocity passes (on the contact-space Delassus matrix for up to
 // 6 contacts) stop early at an exact fixed point (a pass that changes nothing).
 #pragma once
 
@@ -40,9 +42,9 @@ constexpr int kPositionIterations = 3;
 constexpr float kContactFriction = 1.0f;
 constexpr float kBroadPhaseMarginM = 0.05f;  // motion allowance of the broad phase
 constexpr int kBoxFrictionIterations = 8;
-constexpr int kBoxSlideIterations = 8;  // Newton passes of step_box before Gauss-Seidel
-constexpr float kBoxRestSpeed = 1e-4f;  // m/s: below it (after friction) the box velocity is 0
-constexpr float kBoxRestSpin = 1e-3f;   // rad/s
+constexpr int kBoxSlideIterations = 12;  // Newton passes of step_box before Gauss-Seidel
+constexpr float kBoxRestSpeed = 1e-4f;   // m/s: below it (after friction) the box velocity is 0
+constexpr float kBoxRestSpin = 1e-3f;    // rad/s
 constexpr float kPi = 3.14159265358979f;
 
 // model fields may be float or double
@@ -639,6 +641,43 @@ IR2L_HD void resolve_contacts(const RobotModel& robot_model, const BoxModel& box
   }
 }
 
+// The box's floor-friction minimiser when footprint point j does not slip (a pivot). Then the box
+// turns about r_j: v(omega) = omega (y_j, -x_j, 1), every other point slips along sign(omega)
+// perp(r_i - r_j) and gets the full impulse -cap times its unit vector, and the optimality condition
+// M (v - v0) = sum_{i != j} J_i^T P_i + J_j^T P_j is linear in (omega, P_j):
+//   omega = (I w0 + m (y_j vx0 - x_j vy0) + s B) / (I + m |r_j|^2),  s = sign(omega),
+// with B the moment about r_j of the other points' impulses for s = +1 (B < 0: they brake). The
+// minimiser is unique (f is strictly convex), so a solution whose sign agrees and whose P_j lies in
+// point j's friction disk is the exact one; returns false (v untouched) when there is none about j.
+IR2L_HD bool box_pivot(const float* px, const float* py, float m, float inertia, float cap, int j, float vx0, float vy0,
+                       float w0, float& vx, float& vy, float& w) {
+  const float xj = px[j], yj = py[j];
+  float sx = 0.0f, sy = 0.0f, st = 0.0f;  // sum of J_i^T P_i over i != j, for omega > 0
+  for (int i = 0; i < 20; ++i) {
+    if (i == j) continue;
+    const float dx = yj - py[i], dy = px[i] - xj;  // perp(r_i - r_j): the slip direction for omega > 0
+    const float d2 = dx * dx + dy * dy;
+    if (d2 <= 1e-12f) return false;  // coincident points: not a single pivot
+    const float k = -cap / std::sqrt(d2);
+    const float nx = k * dx, ny = k * dy;
+    sx += nx;
+    sy += ny;
+    st += px[i] * ny - py[i] * nx;
+  }
+  const float a = inertia * w0 + m * (yj * vx0 - xj * vy0);
+  const float b = st + yj * sx - xj * sy;
+  const float sign = a >= 0.0f ? 1.0f : -1.0f;  // b < 0, so only this sign can agree
+  const float omega = (a + sign * b) / (inertia + m * (xj * xj + yj * yj));
+  if (!(omega * sign > 0.0f)) return false;  // the braking moment wins: no turn about r_j
+  const float nvx = omega * yj, nvy = -omega * xj;
+  const float lx = m * (nvx - vx0) - sign * sx, ly = m * (nvy - vy0) - sign * sy;  // P_j
+  if (lx * lx + ly * ly > cap * cap * (1.0f + 1e-4f)) return false;                // point j would slip
+  vx = nvx;
+  vy = nvy;
+  w = omega;
+  return true;
+}
+
 IR2L_HD void step_box(const BoxModel& box_model, float gravity_m_s2, BoxBody& box, float h_s) {
   if (box_at_rest(box)) return;
   const float m_inv = 1.0f / f32(box_model.mass_kg), i_inv = 1.0f / f32(box_model.yaw_inertia_kgm2);
@@ -687,11 +726,15 @@ IR2L_HD void step_box(const BoxModel& box_model, float gravity_m_s2, BoxBody& bo
   //    same fixed point the Gauss-Seidel below converges to; its gradient is M (v - v0) - S(v) with
   //    S(v) the generalized impulse of those full-friction impulses, its Hessian
   //    M + sum_i cap / |slip_i| u_i u_i^T (u_i = J_i^T of the unit vector across the slip). So each
-  //    pass takes a Newton step on v (a 3x3 solve) from the same sums; it converges
-  //    quadratically (2-4 passes). The result is v0 + M^-1 S(v) of the last pass (impulses and
-  //    velocity consistent), accepted once a pass changes no impulse by more than the
-  //    Gauss-Seidel's tolerance. When it does not converge (slow or nearly-pivoting boxes, where
-  //    some points stick) the Gauss-Seidel sweeps run from zero impulses exactly as without it.
+  //    pass takes a Newton step on v (a 3x3 solve) from the same sums, halved while it raises f
+  //    (near a slowly slipping point); it converges quadratically (2-6 passes). The result is
+  //    v0 + M^-1 S(v) of the last pass (impulses and velocity consistent), accepted once a pass
+  //    changes no impulse by more than the Gauss-Seidel's tolerance or the residual
+  //    S - M (v - v0) is below 1e-4 of a point's clamp (float round-off can keep a slowly slipping
+  //    point's direction from settling to 1e-5). When no all-sliding solution is found, the
+  //    pivoting one (box_pivot) is tried about each point; when that fails too (the box stops
+  //    without the least-norm impulses fitting), the Gauss-Seidel sweeps run from zero impulses
+  //    exactly as without the passes.
   float acc_x[20] = {}, acc_y[20] = {};
   // a sweep whose largest impulse change is below this is converged to round-off (the sweeps
   // contract by ~1e-2 each, so what is left changes the velocity by ~1e-9 m/s)
@@ -700,21 +743,28 @@ IR2L_HD void step_box(const BoxModel& box_model, float gravity_m_s2, BoxBody& bo
   {
     const float vx0 = vx, vy0 = vy, w0 = w;
     const float m = f32(box_model.mass_kg), inertia = f32(box_model.yaw_inertia_kgm2);
-    float prev_change2 = 3.0e38f;
+    const float inv_mean_r2 = 20.0f / sum_r2, res_tol2 = (1e-4f * cap) * (1e-4f * cap);
+    // f at the last iterate a Newton step started from, and that iterate: a step that raises f
+    // overshot (a point slipping slowly flips its direction: f has a kink there) and is halved
+    float f_prev = 3.0e38f, ux = vx, uy = vy, uw = w;
+    bool comparable = false;  // acc_x/acc_y hold the impulses of that iterate
+    int slowest = 0;          // the footprint point slipping slowest in the last pass: the likely pivot
     for (int it = 0; it < kBoxSlideIterations; ++it) {
-      float sx = 0.0f, sy = 0.0f, st = 0.0f, change2 = 0.0f, min_speed2 = 3.0e38f;
+      float sx = 0.0f, sy = 0.0f, st = 0.0f, change2 = 0.0f, min_speed2 = 3.0e38f, slip_sum = 0.0f;
       float hxx = 0.0f, hxy = 0.0f, hxt = 0.0f, hyy = 0.0f, hyt = 0.0f, htt = 0.0f;
       // branch-free over the points, but compiled scalar (g++ 12 -O3 -march=native: "control flow in
       // loop"; bench/sim/README.md has the profile and the untried hand-vectorised version)
       for (int i = 0; i < 20; ++i) {
         const float pvx = vx - w * py[i], pvy = vy + w * px[i];
         const float speed2 = pvx * pvx + pvy * pvy;
+        slowest = speed2 < min_speed2 ? i : slowest;
         min_speed2 = std::min(min_speed2, speed2);
         // a point that does not slip gets no impulse here (its disk is for the Gauss-Seidel)
         const float inv_speed = speed2 > 1e-20f ? 1.0f / std::sqrt(speed2) : 0.0f;
+        slip_sum += speed2 * inv_speed;
         const float dx = pvx * inv_speed, dy = pvy * inv_speed;
         const float nx = -cap * dx, ny = -cap * dy;
-        const float ix = it > 0 ? nx - acc_x[i] : cap, iy = it > 0 ? ny - acc_y[i] : 0.0f;
+        const float ix = comparable ? nx - acc_x[i] : cap, iy = comparable ? ny - acc_y[i] : 0.0f;
         change2 = std::max(change2, ix * ix + iy * iy);
         acc_x[i] = nx;
         acc_y[i] = ny;
@@ -729,25 +779,44 @@ IR2L_HD void step_box(const BoxModel& box_model, float gravity_m_s2, BoxBody& bo
         hyt += c * u1 * u2;
         htt += c * u2 * u2;
       }
-      if (change2 <= tol2) {
+      const float ex = vx - vx0, ey = vy - vy0, ew = w - w0;
+      const float fval = 0.5f * (m * (ex * ex + ey * ey) + inertia * ew * ew) + cap * slip_sum;
+      if (fval > f_prev * (1.0f + 1e-6f)) {  // overshot: back to half the step
+        vx = 0.5f * (vx + ux);
+        vy = 0.5f * (vy + uy);
+        w = 0.5f * (w + uw);
+        comparable = false;
+        continue;
+      }
+      // the optimality residual S - M (v - v0) (torque over the footprint's rms radius)
+      const float r0 = sx - m * ex, r1 = sy - m * ey, r2 = st - inertia * ew;
+      const float res2 = r0 * r0 + r1 * r1 + r2 * r2 * inv_mean_r2;
+      if (change2 <= tol2 || res2 <= res_tol2) {
         vx = vx0 + sx * m_inv;
         vy = vy0 + sy * m_inv;
         w = w0 + st * i_inv;
         converged = min_speed2 > 1e-20f;  // else that point may stick: Gauss-Seidel decides
         break;
       }
-      if (it >= 2 && change2 > 0.25f * prev_change2) break;  // not converging: Gauss-Seidel
-      prev_change2 = change2;
+      f_prev = fval;
+      ux = vx;
+      uy = vy;
+      uw = w;
+      comparable = true;
       // Newton step: H dv = S - M (v - v0) (3x3 by cofactors; its precision only sets the
       // convergence rate, the accepted fixed point is checked on the impulses)
       const float a00 = m + hxx, a01 = hxy, a02 = hxt, a11 = m + hyy, a12 = hyt, a22 = inertia + htt;
-      const float r0 = sx - m * (vx - vx0), r1 = sy - m * (vy - vy0), r2 = st - inertia * (w - w0);
       const float c00 = a11 * a22 - a12 * a12, c01 = a02 * a12 - a01 * a22, c02 = a01 * a12 - a02 * a11;
       const float c11 = a00 * a22 - a02 * a02, c12 = a01 * a02 - a00 * a12, c22 = a00 * a11 - a01 * a01;
       const float inv_det = 1.0f / (a00 * c00 + a01 * c01 + a02 * c02);
       vx += (c00 * r0 + c01 * r1 + c02 * r2) * inv_det;
       vy += (c01 * r0 + c11 * r1 + c12 * r2) * inv_det;
       w += (c02 * r0 + c12 * r1 + c22 * r2) * inv_det;
+    }
+    // 3) pivoting: the minimiser has one point at zero slip (the box turns about it), solved
+    //    exactly; first about the slowest point of the last pass, the likely pivot
+    for (int k = 0; k < 20 && !converged; ++k) {
+      converged = box_pivot(px, py, m, inertia, cap, (slowest + k) % 20, vx0, vy0, w0, vx, vy, w);
     }
     if (!converged) {  // restart from zero impulses: exactly the Gauss-Seidel of a cold start
       vx = vx0;
