@@ -130,6 +130,12 @@ inline void zero_bins(float (&bins)[kLidarBins][B]) {
 #if defined(__AVX512F__) && !defined(IR2L_FORCE_SCALAR)
   static_assert(B == 16, "one zmm per row");
   for (int b = 0; b < kLidarBins; ++b) _mm512_storeu_ps(bins[b], _mm512_setzero_ps());
+#elif defined(__AVX__) && !defined(IR2L_FORCE_SCALAR)
+  static_assert(B == 16, "two ymm per row");
+  for (int b = 0; b < kLidarBins; ++b) {  // without AVX-512, GCC turns the plain loop into memset too
+    _mm256_storeu_ps(bins[b], _mm256_setzero_ps());
+    _mm256_storeu_ps(bins[b] + 8, _mm256_setzero_ps());
+  }
 #else
   for (int b = 0; b < kLidarBins; ++b)
 #pragma omp simd
