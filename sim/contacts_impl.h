@@ -752,8 +752,8 @@ IR2L_HD void step_box(const BoxModel& box_model, float gravity_m_s2, BoxBody& bo
     for (int it = 0; it < kBoxSlideIterations; ++it) {
       float sx = 0.0f, sy = 0.0f, st = 0.0f, change2 = 0.0f, min_speed2 = 3.0e38f, slip_sum = 0.0f;
       float hxx = 0.0f, hxy = 0.0f, hxt = 0.0f, hyy = 0.0f, hyt = 0.0f, htt = 0.0f;
-      // branch-free over the points, but compiled scalar (g++ 12 -O3 -march=native: "control flow in
-      // loop"; bench/sim/README.md has the profile and the untried hand-vectorised version)
+      // branch-free over the points, compiled scalar (g++ 12 -O3 -march=native: "control flow in
+      // loop"); vectorized, it was no faster (11 horizontal sums for 20 points, bench/sim/README.md)
       for (int i = 0; i < 20; ++i) {
         const float pvx = vx - w * py[i], pvy = vy + w * px[i];
         const float speed2 = pvx * pvx + pvy * pvy;
@@ -804,7 +804,7 @@ IR2L_HD void step_box(const BoxModel& box_model, float gravity_m_s2, BoxBody& bo
       uw = w;
       comparable = true;
       // Newton step: H dv = S - M (v - v0) (3x3 by cofactors; its precision only sets the
-      // convergence rate, the accepted fixed point is checked on the impulses)
+      // convergence rate, the accepted point is checked on the impulses and the residual)
       const float a00 = m + hxx, a01 = hxy, a02 = hxt, a11 = m + hyy, a12 = hyt, a22 = inertia + htt;
       const float c00 = a11 * a22 - a12 * a12, c01 = a02 * a12 - a01 * a22, c02 = a01 * a12 - a02 * a11;
       const float c11 = a00 * a22 - a02 * a02, c12 = a01 * a02 - a00 * a12, c22 = a00 * a11 - a01 * a01;
