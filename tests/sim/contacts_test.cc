@@ -506,22 +506,36 @@ namespace ir2l::sim {
 namespace {
 
 // the robot shoves the box into a button that fits the box's notch: the robot-box-button chain
-// (mass ratio 40, static button) comes to rest without interpenetration
+// (mass ratio 40, static button) comes to rest without interpenetration. "At rest" on average: the
+// pinned chain chatters substep by substep (the robot's vx within about -0.02 .. +0.005 m/s, the box
+// rocking about its contact with vy ~ 0.03 m/s, with the ninth session's box friction as with the
+// exact one), so one sample of vx says little; its mean over the last 10 env steps and its range do.
 TEST(ContactsTest, BoxPinnedAgainstButton) {
   World w;
   w.box = BoxBody{0.6f, 0.0f, 0.0f, 0, 0, 0};
   w.buttons[0] = Vec2{1.0f, 0.0f};  // the box advances 0.1 into a snug fit
   w.num_buttons = 1;
-  float max_depth = -1;
+  float max_depth = -1, max_speed = 0, x90 = 0;
   for (int s = 0; s < 100; ++s) {
-    w.env_step(1.0f, 0.0f);
+    if (s == 90) x90 = w.robot.x;
+    if (s < 90) {
+      w.env_step(1.0f, 0.0f);
+    } else {
+      for (int k = 0; k < kSubsteps; ++k) {
+        w.substep(1.0f, 0.0f);
+        max_speed = std::max(max_speed, std::fabs(w.robot.vx));
+      }
+    }
     max_depth = std::max(max_depth, w.max_depth());
   }
-  std::printf("[ measured ] pinned: box x %.4f, robot x %.4f vx %.4f, max depth %.5f\n", w.box.x, w.robot.x, w.robot.vx,
-              max_depth);
+  const float mean_vx = (w.robot.x - x90) / (10.0f * kSubsteps * kH);
+  std::printf(
+      "[ measured ] pinned: box x %.4f, robot x %.4f, last 10 steps: mean vx %.5f, max |vx| %.4f, max depth %.5f\n",
+      w.box.x, w.robot.x, mean_vx, max_speed, max_depth);
   EXPECT_NEAR(w.box.x, 0.7f, 3e-3f);
   EXPECT_LT(max_depth, 2.0f * kContactSlopM);
-  EXPECT_LT(std::fabs(w.robot.vx), 0.01f);
+  EXPECT_LT(std::fabs(mean_vx), 0.002f);
+  EXPECT_LT(max_speed, 0.05f);
   EXPECT_NEAR(w.box.x - w.robot.x, 0.35f, 3e-3f);  // the nose against the notch face
 }
 
