@@ -126,11 +126,16 @@ double min_slip(const Problem& p, const V3& v, double* max_slip) {
 
 // Random sliding and spinning boxes, one substep each, against the reference. The velocities are
 // drawn so that all three kinds of minimiser occur: every point slipping, one point at rest (the
-// box pivots about it), and the box stopping. Tolerance: 2e-6 m/s on the centre's velocity and
-// 2e-5 rad/s on the spin for the first two (float solutions of a problem whose velocities are
-// ~0.01-1 m/s; measured worst 1.1e-7 m/s and 1.1e-6 rad/s), which Gauss-Seidel's 8 sweeps miss by
-// up to ~1e-3 on pivoting boxes. A stopping box is solved by Gauss-Seidel, approximately: its
-// result must be slower than 2e-3 m/s and 2e-2 rad/s (it then stops a substep later).
+// box pivots about it), and the box stopping; half the draws turn about a footprint point.
+// * Sliding and pivoting boxes (step_box's damped Newton passes and exact pivot solve): 2e-6 m/s on
+//   the centre's velocity and 2e-5 rad/s on the spin (float solutions of velocities ~0.01-1 m/s;
+//   measured worst 8.2e-8 m/s and 3.4e-7 rad/s). The ninth session's Newton-then-Gauss-Seidel
+//   missed this on ~55 of the pivoting and ~70 of the sliding cases, by up to 2.6e-4 m/s.
+// * Nearly stopping boxes (no point faster than mu g h, the speed one substep of friction takes)
+//   and nearly pivoting ones (a point under 1 % of the fastest) can still end in Gauss-Seidel's
+//   8 sweeps: 1e-3 m/s and 1e-2 rad/s (measured 5.5e-4 and 3.0e-3).
+// * A stopping box is solved by Gauss-Seidel, approximately: its result must be slower than
+//   2e-3 m/s and 2e-2 rad/s (it then stops a substep later).
 TEST(BoxFriction, StepBoxVelocityIsTheCoulombMinimiser) {
   const BoxModel bm;
   const Problem p = make_problem(bm);
