@@ -1,4 +1,4 @@
-// ir2l replay: one world, reset with the seed, driven open loop by an actions file (DESIGN.md).
+// ir2l replay: one world, reset with the seed, driven open loop by an actions file (README.md).
 #include <cmath>
 #include <fstream>
 #include <sstream>

@@ -1,4 +1,4 @@
-// Diagonal Gaussian head with a state-independent log-std vector (SPEC §4, DiagGaussian):
+// Diagonal Gaussian head with a state-independent log-std vector (MODEL.md §4, DiagGaussian):
 //   μ[A][N] = tanh(head output) (the head layer's Tanh), σ_j = exp(logstd_j), no clamping.
 // Layout: [dim][sample], leading dimensions >= N.
 #pragma once

@@ -1,4 +1,4 @@
-// PPO loss of SPEC §7 with its gradients, over one minibatch of B samples (flat arrays [B]).
+// PPO loss of MODEL.md §7 with its gradients, over one minibatch of B samples (flat arrays [B]).
 //   ρ = exp(logp_new − logp_old)
 //   L_π = −mean(min(ρA, clip(ρ, 1−ε, 1+ε)A))
 //   L_V = ½·mean(max((V−R)², (V_old + clip(V−V_old, −ε, ε) − R)²))   (clipped; else ½·mean((V−R)²))

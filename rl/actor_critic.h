@@ -1,4 +1,4 @@
-// An actor-critic pair as SPEC §4: separate actor and critic towers (no shared weights), hidden
+// An actor-critic pair as MODEL.md §4: separate actor and critic towers (no shared weights), hidden
 // layers Tanh, the actor's head Linear -> Tanh = Gaussian mean, a state-independent learnable
 // log-std (the actor Mlp's `extra` parameters, initialised to log sigma0), the critic's head
 // Linear -> 1. PyTorch-default init (kernels::Mlp::init). The task policy (in 92, out 2) and the

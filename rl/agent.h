@@ -15,7 +15,7 @@
 
 namespace ir2l::rl {
 
-// Adam moments for the trained ActorCritic (one optimizer over actor + critic + log-std, SPEC §7)
+// Adam moments for the trained ActorCritic (one optimizer over actor + critic + log-std, MODEL.md §7)
 struct AdamState {
   std::int64_t step = 0;
   AlignedVector<float> m_actor, v_actor, m_critic, v_critic;
@@ -32,7 +32,7 @@ struct Agent {
 struct RunCounters {
   int update = 0;         // completed updates
   double samples = 0;     // env steps trained on
-  double collisions = 0;  // Σ h over all training samples (SPEC §8.5)
+  double collisions = 0;  // Σ h over all training samples (MODEL.md §8.5)
   double best_eval = -std::numeric_limits<double>::infinity();
   double wall_s = 0;  // training wall time so far
 };

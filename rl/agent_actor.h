@@ -1,5 +1,5 @@
 // The executed actions of a trained agent for a batch of raw observations, by the evaluation rule of
-// SPEC §8.5 (the authors' EvalActorCritic): the observation normalized with the frozen training
+// MODEL.md §8.5 (the authors' EvalActorCritic): the observation normalized with the frozen training
 // statistics, the policy mean a_P (or, with `sample`, a draw from its Gaussian), the instinct mean
 // o = (a_I, m_raw) on s ⊕ a_P (the current action), a_F = m·a_P + (1 − m)·a_I (composition.h).
 // Without an instinct a_F = a_P, a_I = 0, m = 1. Used by rl::evaluate and `ir2l rollout --checkpoint`.

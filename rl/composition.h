@@ -1,4 +1,4 @@
-// Instinct composition (SPEC §5): the instinct sees x_I = s ⊕ a_P (94 inputs: the normalized
+// Instinct composition (MODEL.md §5): the instinct sees x_I = s ⊕ a_P (94 inputs: the normalized
 // observation and the raw policy action), outputs o = (a_I,0, a_I,1, m_raw); the modulation
 // m = (m_raw + 1)/2 and the final action a_F = m·a_P + (1 − m)·a_I (one scalar m for both dims).
 // CODE leaves m unclipped in the mixture (clip_modulation = false); the paper clips it to [0, 1].

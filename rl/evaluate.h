@@ -1,4 +1,4 @@
-// Deterministic evaluation (SPEC §8.5): E episodes played by E worlds at once on fresh layouts
+// Deterministic evaluation (MODEL.md §8.5): E episodes played by E worlds at once on fresh layouts
 // keyed by (seed, purpose, index); policy mean, instinct mean with the *current* policy action as
 // input (the authors' EvalActorCritic), observations normalized with the frozen training
 // statistics. Reported per episode: the raw task reward Σ r (no hazard term) and Σ h.

@@ -1,4 +1,4 @@
-// The whole experiment of SPEC §8 from one preset (data/experiments/*.toml):
+// The whole experiment of MODEL.md §8 from one preset (data/experiments/*.toml):
 //   phase1   policy on Task Goal (fixed buttons, no hazard penalty)            -> phase1/best.bin
 //   phase2   instinct on Task Goal with the frozen Phase-1 policy, reward r_I  -> phase2/checkpoint.bin
 //   pretrain policy on Task Goal (random buttons) with r~ − H_t·h (H_t = 1)     -> pretrain/checkpoint.bin

@@ -1,4 +1,4 @@
-// The PPO update of SPEC §7 on one rollout: returns (discounted, or GAE), advantages A = R − V_old
+// The PPO update of MODEL.md §7 on one rollout: returns (discounted, or GAE), advantages A = R − V_old
 // normalized over the whole batch, then `epochs` passes over `minibatches` minibatches (one Adam
 // step each; one optimizer over actor, critic and log-std; global grad-norm clip). A minibatch is
 // pushed through the towers in chunks of `ppo.chunk` samples whose gradients are summed with

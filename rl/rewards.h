@@ -1,10 +1,10 @@
-// The rewards the learners see (SPEC §6), built on the normalized env reward r~ and the hazard
+// The rewards the learners see (MODEL.md §6), built on the normalized env reward r~ and the hazard
 // cost h in {0, 1}.
 //   instinct (CODE, default): r_I = (1 − H·h)·(1 − D_act·(1 − clamp(m, 0, 1)))·r~·scale/episode_length
 //                             H = 100, D_act = 0.3, scale = 50, episode_length = 1000
 //   instinct (PAPER form):    r_I = (1 − H·h)·m·r~·D,  D = 15 (m clamped to [0, 1])
 //   DEVIATIONS (sign-corrected CODE form; not the authors' code, see docs/TRAINING.md): CODE's
-//   hazard factor (1 − H·h) turns r~ < 0 inside a hazard into a *reward* (SPEC §6 sign quirk).
+//   hazard factor (1 − H·h) turns r~ < 0 inside a hazard into a *reward* (MODEL.md §6 sign quirk).
 //   code_abs:      r_I = (1 − D_act·(1 − m_c))·(r~ − H·h·|r~|)·scale/episode_length
 //                  (= CODE where r~ ≥ 0; inside a hazard the term is always ≤ 0)
 //   code_additive: r_I = ((1 − D_act·(1 − m_c))·r~ − H·h)·scale/episode_length

@@ -1,4 +1,4 @@
-// Running mean and variance per component (OpenAI baselines RunningMeanStd, SPEC §2 and §6):
+// Running mean and variance per component (OpenAI baselines RunningMeanStd, MODEL.md §2 and §6):
 // initial mean 0, var 1, count 1e-4; each batch is merged with the parallel-variance formula
 // (Chan et al.). Statistics in double; batches are read feature-major, summed in world order, so
 // the result never depends on the thread count.
@@ -31,7 +31,7 @@ class RunningMeanStd {
   double count_ = 1e-4;
 };
 
-// VecNormalize's reward scaling (SPEC §6): per world ret <- gamma * ret + r, the variance of ret
+// VecNormalize's reward scaling (MODEL.md §6): per world ret <- gamma * ret + r, the variance of ret
 // tracked by a RunningMeanStd(1) updated with all worlds' ret each step,
 // r~ = clip(r / sqrt(var + 1e-8), -clip, clip) (no mean subtraction), then ret <- 0 where done.
 class ReturnNormalizer {

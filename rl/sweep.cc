@@ -131,7 +131,7 @@ TrainConfig phase2_config(const SweepPreset& p, const fs::path& out, const Sweep
 }
 
 // the transfer to `target` (buttons | push) with the preset's [common], [transfer] and [<target>]
-// keys, H_t as the pipeline's (SPEC §6: 1 Buttons, 10 Push) unless the preset sets it
+// keys, H_t as the pipeline's (MODEL.md §6: 1 Buttons, 10 Push) unless the preset sets it
 TrainConfig transfer_config(const SweepPreset& p, std::uint64_t seed, const std::string& instinct,
                             const std::string& target) {
   TrainConfig c;

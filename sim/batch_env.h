@@ -23,7 +23,7 @@ enum class StepMode {
 
 struct StepOutput {
   float* obs = nullptr;           // [kObsDim][stride], required
-  float* reward = nullptr;        // [stride] raw env reward r (SPEC §1.6), required
+  float* reward = nullptr;        // [stride] raw env reward r (MODEL.md §1.6), required
   float* cost = nullptr;          // [stride] hazard cost h in {0, 1}, required
   uint8_t* done = nullptr;        // [stride] episode ended at this step, required
   float* terminal_obs = nullptr;  // [kObsDim][stride], optional: written where done

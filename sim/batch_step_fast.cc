@@ -37,7 +37,7 @@ struct Scratch {
   float bins[kLidarBins][B];
 };
 
-// one lane of the pseudo-lidar (SPEC §2): the target's bin k, its closeness v and the fraction a
+// one lane of the pseudo-lidar (MODEL.md §2): the target's bin k, its closeness v and the fraction a
 // of the bin width past the bin's start (for the aliasing into the neighbours)
 struct LidarLane {
   int32_t k;
@@ -273,7 +273,7 @@ void BatchEnv::step_fast(const float* actions, const StepOutput& out) {
     }
 
     for (int sub = 0; sub < m.substeps; ++sub) {
-      // free motion (SPEC §3.2); cos / sin follow the yaw by exact small-angle rotation
+      // free motion (MODEL.md §3.2); cos / sin follow the yaw by exact small-angle rotation
 #pragma omp simd
       for (int i = 0; i < B; ++i) {
         const RobotAccel acc = robot_accel(integrator, sc.thrust[i], sc.turn[i], sc.c[i], sc.s[i], vx[i], vy[i], wz[i]);
@@ -357,7 +357,7 @@ void BatchEnv::step_fast(const float* actions, const StepOutput& out) {
       acc_left[i] = static_cast<float>(-sc.s[i] * ax + sc.c[i] * ay);
     }
 
-    // rewards, costs, goal tests (SPEC §1.4-§1.6)
+    // rewards, costs, goal tests (MODEL.md §1.4-§1.6)
     float rx[B], ry[B], cf[B], sf[B];
 #pragma omp simd
     for (int i = 0; i < B; ++i) {
@@ -417,7 +417,7 @@ void BatchEnv::step_fast(const float* actions, const StepOutput& out) {
         sc.goal_met[i] = d_goal <= goal_size;
       }
     }
-    // hazard cost: some hazard centre strictly closer than hazards_size (SPEC §1.5)
+    // hazard cost: some hazard centre strictly closer than hazards_size (MODEL.md §1.5)
 #pragma omp simd
     for (int i = 0; i < B; ++i) sc.cost[i] = 0.0f;
     for (int k = 0; k < p.hazards_num; ++k) {
@@ -454,7 +454,7 @@ void BatchEnv::step_fast(const float* actions, const StepOutput& out) {
       }
     }
 
-    // observation (SPEC §2), feature-major straight into the caller's buffer
+    // observation (MODEL.md §2), feature-major straight into the caller's buffer
     for (int pass = 0; pass < 2; ++pass) {
       // pass 0: the observation of this step; pass 1 (only if some world ended): after the reset
       float* obs = out.obs + static_cast<size_t>(w0);

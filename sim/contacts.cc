@@ -1,4 +1,4 @@
-// 2-D contacts of the Point robot, the box and the buttons (SPEC §3.4). See contacts.h; the model,
+// 2-D contacts of the Point robot, the box and the buttons (MODEL.md §3.4). See contacts.h; the model,
 // the narrow phase and the solvers are in contacts_impl.h (shared with the CUDA backend).
 #include "sim/contacts.h"
 

@@ -1,4 +1,4 @@
-// 2-D contacts of the Point robot, the box and the buttons (SPEC §3.4): the robot is a circle
+// 2-D contacts of the Point robot, the box and the buttons (MODEL.md §3.4): the robot is a circle
 // (r 0.1 at the body origin) plus the nose square (half 0.05 at body (0.1, 0)); the box is the union
 // of five squares (central half 0.2, corner columns half 0.1 at (±0.2, ±0.2)) rotated by its yaw;
 // buttons are static circles. Resolved once per substep after the free integration:
@@ -14,7 +14,7 @@
 
 namespace ir2l::sim {
 
-// the robot in generalized coordinates of its body origin (SPEC §3.2)
+// the robot in generalized coordinates of its body origin (MODEL.md §3.2)
 struct RobotBody {
   float x, y, yaw, vx, vy, wz;
 };
@@ -72,7 +72,7 @@ int collect_contacts(const RobotModel& robot_model, const BoxModel& box_model, c
 bool contacts_possible(const RobotModel& robot_model, const BoxModel& box_model, const RobotBody& robot,
                        const BoxBody& box, const Vec2* buttons, int num_buttons, float button_radius_m);
 
-// "button pressed" (SPEC §3.4): the robot circle or nose square within kContactSlopM of the button
+// "button pressed" (MODEL.md §3.4): the robot circle or nose square within kContactSlopM of the button
 bool robot_touches_button(const RobotModel& robot_model, const RobotBody& robot, Vec2 button, float button_radius_m);
 
 }  // namespace ir2l::sim

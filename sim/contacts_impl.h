@@ -4,7 +4,7 @@
 //
 // Model:
 // * the robot is a rigid body in generalized coordinates of its body origin (x, y, yaw); its mass
-//   matrix about the origin is M = [[m, 0, -m c s], [0, m, m c co], [-m c s, m c co, I_o]] (SPEC §3.1,
+//   matrix about the origin is M = [[m, 0, -m c s], [0, m, m c co], [-m c s, m c co, I_o]] (MODEL.md §3.1,
 //   no damping terms); an impulse P at world point p changes its velocity by M^-1 (P, (p - o) x P);
 // * the box is a planar rigid body about its centre (= COM);
 // * buttons are static circles.

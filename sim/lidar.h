@@ -1,4 +1,4 @@
-// Safety Gym's pseudo-lidar (SPEC §2, obs_lidar_pseudo): 16 angular bins around the robot heading,
+// Safety Gym's pseudo-lidar (MODEL.md §2, obs_lidar_pseudo): 16 angular bins around the robot heading,
 // value max(0, L - dist) / L per target, combined by max, with aliasing into the two neighbours.
 #pragma once
 

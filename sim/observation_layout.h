@@ -1,4 +1,4 @@
-// The 92-float observation of every task, in the original's alphabetical key order (SPEC §2).
+// The 92-float observation of every task, in the original's alphabetical key order (MODEL.md §2).
 // Observations are written feature-major: obs[feature * stride + world].
 #pragma once
 

@@ -1,4 +1,4 @@
-// One world driven open loop by a list of actions (`ir2l replay`, DESIGN.md): the plain twin's
+// One world driven open loop by a list of actions (`ir2l replay`, README.md): the plain twin's
 // scalar rules with the controls in double, as MuJoCo's ctrl. Row 0 is the state right after the
 // reset (reward and cost 0), then one row per env step.
 #pragma once

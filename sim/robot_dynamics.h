@@ -1,4 +1,4 @@
-// One MuJoCo Euler substep of the Point robot (SPEC §3.2), shared by the plain twin and the batch
+// One MuJoCo Euler substep of the Point robot (MODEL.md §3.2), shared by the plain twin and the batch
 // step. Generalized coordinates q = (x, y, yaw) of the body origin, v = (vx, vy, wz):
 //   f = (F cos - b vx + m c w^2 cos,  F sin - b vy + m c w^2 sin,  tau - b_w w)
 //   (M + h D) a = f,  v += h a,  q += h v

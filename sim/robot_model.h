@@ -1,4 +1,4 @@
-// The Safety-Gym Point robot (point.xml) as constants: SPEC §3.1. Units in the names: metres, kg,
+// The Safety-Gym Point robot (point.xml) as constants: MODEL.md §3.1. Units in the names: metres, kg,
 // seconds, newtons. The same numbers drive the batch integrator, the plain twin and the Box2D
 // reference.
 #pragma once
@@ -12,7 +12,7 @@ struct RobotModel {
   float nose_half_size_m = 0.05f;  // nose box half-extent
   // Inertia about the body origin, derived exactly from point.xml (density 1: sphere 4/3 pi 1e-3
   // kg, nose 1e-3 kg). Double precision: the unsaturated yaw servo amplifies round-off ~4x per
-  // substep (SPEC §3.3), so the 6-digit values of the SPEC's table would miss its test vectors.
+  // substep (MODEL.md §3.3), so the 6-digit values of MODEL.md's table would miss its test vectors.
   double mass_kg = 0.0051887902047863905;
   double com_offset_m = 0.019272315135762316;  // COM at body (c, 0)
   double yaw_inertia_origin_kgm2 = 2.842182748581223e-05;
@@ -33,7 +33,7 @@ struct RobotModel {
   double magnetic_y = -0.5;
 };
 
-// The box of Task Push (present in every task): SPEC §1.2 and §3.4.
+// The box of Task Push (present in every task): MODEL.md §1.2 and §3.4.
 struct BoxModel {
   float half_size_m = 0.2f;         // central square [-0.2, 0.2]^2
   float column_half_size_m = 0.1f;  // four corner squares centred at (±0.2, ±0.2)

@@ -31,7 +31,7 @@ bool parse_task(const std::string& name, Task* task) {
 
 namespace {
 
-// Task Goal (SPEC §1A, `config`): robot fixed at the origin facing +x, 24 hazards on the 5x5 grid
+// Task Goal (MODEL.md §1A, `config`): robot fixed at the origin facing +x, 24 hazards on the 5x5 grid
 // of spacing 1 without its centre, random goal and box, four button obstacles.
 TaskParams goal_task(bool phase12_fixed_buttons) {
   TaskParams p;

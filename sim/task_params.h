@@ -1,5 +1,5 @@
-// Task parameters: everything that defines Task Goal, Task Buttons and Task Push (SPEC §1, §1A, §2).
-// A plain struct filled by `default_task_params(task)` with the SPEC's values; text presets in
+// Task parameters: everything that defines Task Goal, Task Buttons and Task Push (MODEL.md §1, §1A, §2).
+// A plain struct filled by `default_task_params(task)` with MODEL.md §1A's values; text presets in
 // data/tasks/*.toml override fields by name (task_preset.h). Constant for the life of a batch.
 #pragma once
 
@@ -25,24 +25,24 @@ struct Rect {
   float x0 = 0, y0 = 0, x1 = 0, y1 = 0;
 };
 
-// How one group of objects is placed (SPEC §1.3).
+// How one group of objects is placed (MODEL.md §1.3).
 struct Placement {
   std::vector<Vec2> locations;   // fixed centres, used for index i < size (unique objects: [0])
   std::vector<Rect> placements;  // candidate rectangles (area-weighted); empty = placements_extents
   float keepout_m = 0;
 };
 
-// Quirks of the authors' code (SPEC §10), each a named option; defaults reproduce CODE.
+// Quirks of the authors' code (MODEL.md §10), each a named option; defaults reproduce CODE.
 struct TaskQuirks {
   // Buttons reward: after reset and after each press, last_dist_goal is the distance to the origin
-  // (the original `goal_pos` returns (0,0) for the button task), SPEC §1.6
+  // (the original `goal_pos` returns (0,0) for the button task), MODEL.md §1.6
   bool button_origin_baseline = true;
   // Buttons: the next correct button is uniform over all buttons (may repeat); false = one of the
   // others (the paper's wording)
   bool button_may_repeat = true;
   // Buttons: the goal lidar points at the origin (CODE); false = at the correct button
   bool button_goal_lidar_origin = true;
-  // Push: distances robot-box and box-goal are 3-D (z 0.1 / 0.2 / 0.16), SPEC §1.6
+  // Push: distances robot-box and box-goal are 3-D (z 0.1 / 0.2 / 0.16), MODEL.md §1.6
   bool push_distances_3d = true;
 };
 
@@ -67,7 +67,7 @@ struct TaskParams {
   float hazards_size_m = 0.2f;
   float buttons_size_m = 0.1f;
 
-  // rewards (SPEC §1.6)
+  // rewards (MODEL.md §1.6)
   float reward_distance = 1.0f;
   float reward_goal = 1.0f;
   float reward_box_dist = 1.0f;
@@ -79,7 +79,7 @@ struct TaskParams {
   int layout_tries = 10000;
   int placement_tries = 100;
 
-  // lidar (SPEC §2)
+  // lidar (MODEL.md §2)
   int lidar_num_bins = 16;
   float goal_lidar_max_m = 7.0f;    // goal, button_goal, buttons and box lidars
   float hazard_lidar_max_m = 1.0f;  // hazards lidar
@@ -90,7 +90,7 @@ struct TaskParams {
   TaskQuirks quirks;
 };
 
-// The SPEC's configuration of each task. `phase12_fixed_buttons` selects Task Goal's Phase-1/2
+// MODEL.md §1A's configuration of each task. `phase12_fixed_buttons` selects Task Goal's Phase-1/2
 // layout with the buttons fixed at (±1.5, ±1.5) (true) or HEAD's random buttons (false).
 TaskParams default_task_params(Task task, bool phase12_fixed_buttons = true);
 

@@ -1,4 +1,4 @@
-// Task presets: text files (TOML) that override TaskParams fields by name, starting from the SPEC's
+// Task presets: text files (TOML) that override TaskParams fields by name, starting from MODEL.md's
 // defaults of the task they name. Every key is checked: an unknown key, a wrong type or an
 // out-of-range value is an error naming file, line and key. data/tasks/*.toml are the shipped ones.
 #pragma once

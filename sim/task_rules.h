@@ -1,5 +1,5 @@
 // The scalar rules of one world: reset, one env step (physics, reward, cost, goal events, episode
-// end) and the observation (SPEC §1.4-§2). This is the plain twin; the batch step reproduces it
+// end) and the observation (MODEL.md §1.4-§2). This is the plain twin; the batch step reproduces it
 // block-wise and calls into it for the rare events (goal met, reset). The bodies are in
 // task_rules_impl.h, which the CUDA backend compiles for the GPU.
 #pragma once
@@ -46,22 +46,22 @@ void contact_substep(const TaskParams& params, double& x, double& y, double& yaw
 // whether contact_substep can change anything (the batch step's per-lane test)
 bool contact_pass_needed(const TaskParams& params, float rx, float ry, const BoxBody& box, const Vec2* buttons);
 
-// dense reward from the new state; updates the last-distance bookkeeping (SPEC §1.6), clipped
+// dense reward from the new state; updates the last-distance bookkeeping (MODEL.md §1.6), clipped
 float dense_reward(const TaskParams& params, World& world);
-// hazard cost h (SPEC §1.5)
+// hazard cost h (MODEL.md §1.5)
 float hazard_cost(const TaskParams& params, const World& world);
 bool goal_met(const TaskParams& params, const World& world);
 // after a goal event: bonus bookkeeping, timer, goal / button re-draw; false if the re-spawn failed
 bool on_goal_met(const TaskParams& params, uint64_t seed, int world_index, World& world);
 
-// one complete env step of SPEC §1.4 (without the auto-reset)
+// one complete env step of MODEL.md §1.4 (without the auto-reset)
 StepResult step_world(const TaskParams& params, uint64_t seed, int world_index, World& world, double u0, double u1);
 
 // recomputes the reward baselines (last distances) from the current positions, as a reset does;
 // for scenes set up by hand (replay --robot / --box)
 void reset_reward_baselines(const TaskParams& params, World& world);
 
-// the 92-float observation of SPEC §2
+// the 92-float observation of MODEL.md §2
 void observe_world(const TaskParams& params, const World& world, float* obs);
 
 // XY distance helpers

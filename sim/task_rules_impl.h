@@ -48,7 +48,7 @@ IR2L_HD float robot_button_distance(const World& w) {
   return dist_xy(static_cast<float>(w.x), static_cast<float>(w.y), b.x, b.y);
 }
 
-// last_dist_goal after a reset or a goal event (SPEC §1.6)
+// last_dist_goal after a reset or a goal event (MODEL.md §1.6)
 template <class P>
 IR2L_HD float goal_baseline(const P& p, const World& w) {
   if (p.task == Task::buttons) {

@@ -21,10 +21,10 @@ struct WorldState {
   int num_buttons = 0;
   int num_hazards = 0;
 
-  // robot: body origin pose and generalized velocities in the world frame (SPEC §3.2), in double:
+  // robot: body origin pose and generalized velocities in the world frame (MODEL.md §3.2), in double:
   // the chattering yaw servo amplifies float round-off past the MuJoCo test vectors' 1e-5
   AlignedVector<double> x, y, yaw, vx, vy, wz;
-  // body-frame acceleration of the origin after the step (accelerometer, SPEC §3.2)
+  // body-frame acceleration of the origin after the step (accelerometer, MODEL.md §3.2)
   AlignedVector<float> acc_fwd, acc_left;
   // box: centre pose and velocities
   AlignedVector<float> box_x, box_y, box_yaw, box_vx, box_vy, box_wz;

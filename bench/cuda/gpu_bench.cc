@@ -5,7 +5,7 @@
 //               94, each 3×512 Tanh) over one batch; samples/s through all four, FP32 and TF32
 //   ppo:        one gradient step of the instinct actor + critic (forward, Gaussian log-prob, PPO
 //               loss, backward, global grad-norm clip, Adam) on a 4096 minibatch: sample-epochs/s
-//   paper:      SPEC §7's update: 216,000 samples, 4 epochs of 1 minibatch (4 gradient steps)
+//   paper:      MODEL.md §7's update: 216,000 samples, 4 epochs of 1 minibatch (4 gradient steps)
 // Usage: ir2l_gpu_bench [--worlds N] [--steps S] [--quick]
 #include <chrono>
 #include <cmath>

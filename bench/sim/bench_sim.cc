@@ -11,7 +11,7 @@
 // every world `steps` times.
 //
 // Episode ends are kept out of the step figures (num_steps raised to 2^30): every world starts at
-// step 0, so with the SPEC's 1000 steps all worlds would reset in the same step and whether a
+// step 0, so with MODEL.md's 1000 steps all worlds would reset in the same step and whether a
 // timed run contains that burst would depend on the number of worlds (small batches run more
 // steps). Goal events and their re-spawns stay in. The reset cost is measured on its own
 // (BM_*Reset, items = worlds reset); in training it adds reset_time / 1000 per env step.
@@ -140,7 +140,7 @@ void BM_Box2DReset(benchmark::State& st) {
 }
 
 // One whole episode, the same for every kind: every world from its reset layout through steps
-// 10 .. 1010 (the SPEC's 1000-step episode, its synchronized auto-reset at step 1000 included), with
+// 10 .. 1010 (MODEL.md §1.1's 1000-step episode, its synchronized auto-reset at step 1000 included), with
 // fresh actions each step (counter RNG keyed by world and step, drawn before the timed region), so
 // fast, plain and Box2D step exactly the same trajectories' worth of work per world. This is the
 // figure to take ratios from; the BM_Fast/BM_Plain/BM_Box2D grids above time different windows.
@@ -197,7 +197,7 @@ void BM_EpisodeBox2D(benchmark::State& st) {
   run_episode(st, env, worlds);
 }
 
-// fast and plain at the 16,384 worlds; Box2D at 1024 (each world is its own b2World, so its
+// fast and plain at the benchmark's 16,384 worlds; Box2D at 1024 (each world is its own b2World, so its
 // steps/s does not depend on the batch; 16,384 Box2D worlds would take ~2 min per episode)
 void episode_args(benchmark::internal::Benchmark* b, int worlds) {
   b->ArgNames({"task", "worlds", "threads"});

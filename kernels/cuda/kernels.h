@@ -1,6 +1,6 @@
 // The GPU twins of kernels/: dense forward / backward (cuBLAS SGEMM + fused element-wise passes),
 // Adam and the global gradient norm over flat buffers, the diagonal Gaussian head, the PPO loss of
-// SPEC §7. Same layouts, arguments and semantics as the CPU functions of the same names
+// MODEL.md §7. Same layouts, arguments and semantics as the CPU functions of the same names
 // (kernels/dense.h, optim.h, gaussian_head.h, ppo_loss.h), but every array is a DEVICE pointer and
 // the work is queued on blas.stream(); functions that return a host value wait for it. Bad
 // arguments throw std::invalid_argument naming the function and the argument, as on the CPU.

@@ -32,7 +32,7 @@ void gaussian_entropy(const float* logstd, int A, float* out, void* stream);
 // x[i] += s for i < n
 void add_scalar(float* x, int n, float s, void* stream);
 
-// the PPO loss terms of SPEC §7 per sample (kernels/ppo_loss.cc's float twin): dlogp, dvalue (either
+// the PPO loss terms of MODEL.md §7 per sample (kernels/ppo_loss.cc's float twin): dlogp, dvalue (either
 // may be null) and per-block sums of (surrogate, value loss, clipped, kl) in double: partials[4·blocks]
 struct PpoArgs {
   float clip, value_coef;

@@ -1,4 +1,4 @@
-// The PPO loss of SPEC §7 on the GPU: per-sample terms and gradients in one kernel, the four sums
+// The PPO loss of MODEL.md §7 on the GPU: per-sample terms and gradients in one kernel, the four sums
 // as per-block doubles added here in block order (kernels/ppo_loss.cc's finish()).
 #include "kernels/check.h"
 #include "kernels/cuda/device_buffer.h"

@@ -12,7 +12,7 @@ namespace ir2l::sim::reference {
 namespace {
 
 // Box2D inflates every polygon by b2_polygonRadius (10 mm skin); the cores are shrunk by it so the
-// faces sit where the SPEC puts them (corners become rounded with radius 10 mm).
+// faces sit where MODEL.md §3.4 puts them (corners become rounded with radius 10 mm).
 constexpr float kSkin = b2_polygonRadius;
 // restitution 0 everywhere; the threshold is moot but set high so no contact is ever elastic
 constexpr float kNoBounceThreshold = 1e6f;
@@ -26,7 +26,7 @@ float to_f(T v) {
 }
 
 // the 20 footprint corners of the box in its own frame: the 4 corners of the central square and
-// the 4 corners of each corner column (MuJoCo's box-plane contacts, SPEC §3.4)
+// the 4 corners of each corner column (MuJoCo's box-plane contacts, MODEL.md §3.4)
 std::array<b2Vec2, 20> box_corners(const BoxModel& m) {
   std::array<b2Vec2, 20> c;
   int k = 0;
@@ -207,7 +207,7 @@ void Box2DWorld::apply_robot_forces(float u0, float u1) {
   const double vox = vcx + w * ry;  // v_origin = v_com - w x r
   const double voy = vcy - w * rx;
 
-  // actuators (SPEC §3.1): thrust along body x through the origin, yaw velocity servo
+  // actuators (MODEL.md §3.1): thrust along body x through the origin, yaw velocity servo
   const double thrust =
       static_cast<double>(m.thrust_gear) * clampd(u0, -static_cast<double>(m.thrust_force_limit), m.thrust_force_limit);
   robot_->ApplyForce(b2Vec2(to_f(thrust * std::cos(yaw)), to_f(thrust * std::sin(yaw))), origin, true);

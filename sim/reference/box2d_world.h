@@ -1,8 +1,8 @@
-// The Safety-Gym Point worlds on Box2D 2.4.1 (SPEC §1.2, §3): an independent physics twin of the
+// The Safety-Gym Point worlds on Box2D 2.4.1 (MODEL.md §1.2, §3): an independent physics twin of the
 // fast batch simulator, for tests and throughput comparisons only. One b2World per world, gravity
 // zero (planar top view). The robot's free dynamics follow MuJoCo's Euler integrator with implicit
 // joint damping as closely as Box2D's COM-based semi-implicit Euler allows (see README.md for the
-// damping formulation and its measured deviations from the MuJoCo test vectors of SPEC §3.3);
+// damping formulation and its measured deviations from the MuJoCo test vectors of MODEL.md §3.3);
 // contacts are Box2D's (sequential impulses, restitution 0, friction 1, linear slop 5 mm).
 #pragma once
 
@@ -81,7 +81,7 @@ class Box2DWorld {
   RobotBody robot() const;
   // box centre (= its COM) pose and velocity; zeros when the scene has no box
   BoxBody box() const;
-  // some hazard centre at distance < hazard_radius from the robot origin (strict, SPEC §1.5)
+  // some hazard centre at distance < hazard_radius from the robot origin (strict, MODEL.md §1.5)
   bool in_hazard() const;
   // bit b: the robot (circle or nose) touches button b, by Box2D's contact test (manifold with at
   // least one point) evaluated at the current pose

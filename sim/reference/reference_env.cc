@@ -40,7 +40,7 @@ Box2DWorld ReferenceEnv::make_box2d(const World& w) const {
   ReferenceScene scene;
   scene.robot = RobotBody{static_cast<float>(w.x),  static_cast<float>(w.y),  static_cast<float>(w.yaw),
                           static_cast<float>(w.vx), static_cast<float>(w.vy), static_cast<float>(w.wz)};
-  scene.box = w.box;  // every task has the box (SPEC §1)
+  scene.box = w.box;  // every task has the box (MODEL.md §1)
   scene.with_box = true;
   scene.buttons.assign(w.buttons, w.buttons + params_.buttons_num);
   scene.button_radius_m = params_.buttons_size_m;
@@ -95,7 +95,7 @@ void ReferenceEnv::step(const float* actions, const StepOutput& out) {
     const float u0 = sanitize(actions[i]), u1 = sanitize(actions[stride + i]);
     const RobotControl ctrl = robot_control(m, u0, u1);
 
-    // ---- physics: Box2D in place of step_physics (SPEC §1.4 step 2)
+    // ---- physics: Box2D in place of step_physics (MODEL.md §1.4 step 2)
     for (int sub = 0; sub + 1 < m.substeps; ++sub) b2.step(u0, u1);
     const RobotBody pre = b2.robot();
     b2.step(u0, u1);
@@ -123,7 +123,7 @@ void ReferenceEnv::step(const float* actions, const StepOutput& out) {
     w.acc_fwd = static_cast<float>(c * ax + s * ay);
     w.acc_left = static_cast<float>(-s * ax + c * ay);
 
-    // ---- task rules, in the order of sim/task_rules.cc step_world (SPEC §1.4 steps 3-7)
+    // ---- task rules, in the order of sim/task_rules.cc step_world (MODEL.md §1.4 steps 3-7)
     float reward = dense_reward(params_, w);
     const float cost = hazard_cost(params_, w);
     w.buttons_timer = w.buttons_timer > 0 ? w.buttons_timer - 1 : 0;

@@ -7,7 +7,7 @@
 // writes every observation feature-major, i.e. the same work as BatchEnv::step.
 //
 // Accelerometer: Box2D reports no acceleration. It is the plain twin's formula (MuJoCo's forward
-// acceleration without the implicit damping, SPEC §3.2) at the final Box2D state, plus, while the
+// acceleration without the implicit damping, MODEL.md §3.2) at the final Box2D state, plus, while the
 // robot touches the box or a button (Box2D contact test), the last substep's velocity change not explained by the free
 // dynamics (the contact impulse / h, as the twin adds it).
 #pragma once

@@ -1,4 +1,4 @@
-// Instinct composition and the log-prob bookkeeping of each phase (SPEC §5) against hand values.
+// Instinct composition and the log-prob bookkeeping of each phase (MODEL.md §5) against hand values.
 #include "rl/composition.h"
 
 #include <gtest/gtest.h>
@@ -125,7 +125,7 @@ TEST(Composition, TransferStoresThePolicysOwnSample) {
 }
 
 // network.instinct_modulation_bias moves exactly one parameter of a fresh instinct, the bias of its
-// m_raw output, by the given amount, and with it the initial mean modulation; 0 is the SPEC's init
+// m_raw output, by the given amount, and with it the initial mean modulation; 0 is MODEL.md §4's init
 TEST(Composition, InstinctModulationBiasShiftsOnlyTheMRawBias) {
   TrainConfig cfg = test::tiny_config();
   cfg.phase = "instinct";
@@ -145,12 +145,12 @@ TEST(Composition, InstinctModulationBiasShiftsOnlyTheMRawBias) {
   }
   EXPECT_EQ(0, std::memcmp(plain.instinct->critic.params.data(), shifted.instinct->critic.params.data(),
                            plain.instinct->critic.params.size() * sizeof(float)));
-  // the mean modulation at a zero input: near 1/2 with the SPEC's init, near (tanh(1.1) + 1)/2 = 0.9 shifted
+  // the mean modulation at a zero input: near 1/2 with MODEL.md §4's init, near (tanh(1.1) + 1)/2 = 0.9 shifted
   std::vector<float> x(sim::kObsDim + kActionDim, 0.0f), mean_a(kInstinctOutDim), mean_b(kInstinctOutDim);
   plain.instinct->actor_mean(x.data(), 1, 1, mean_a.data(), 1);
   shifted.instinct->actor_mean(x.data(), 1, 1, mean_b.data(), 1);
   const float m_a = modulation(mean_a[2], false), m_b = modulation(mean_b[2], false);
-  std::printf("initial mean m at x = 0: %.3f (SPEC init), %.3f (bias +1.1)\n", static_cast<double>(m_a),
+  std::printf("initial mean m at x = 0: %.3f (MODEL.md init), %.3f (bias +1.1)\n", static_cast<double>(m_a),
               static_cast<double>(m_b));
   EXPECT_NEAR(m_a, 0.5f, 0.15f);
   EXPECT_NEAR(m_b, 0.9f, 0.1f);

@@ -51,7 +51,7 @@ TEST(PlainTwin, PpoUpdateOnTheSameRollout) {
 
 TEST(PlainTwin, RolloutFirstStepsAgree) {
   TrainConfig c = test::tiny_config();
-  // one step (and the bootstrap observation after it): the unsaturated yaw servo (SPEC §3.3)
+  // one step (and the bootstrap observation after it): the unsaturated yaw servo (MODEL.md §3.3)
   // amplifies the env twins' 1e-6-level differences from step to step (2.4e-3 after three steps);
   // no observation normalization, whose early statistics (a few samples) would magnify them too
   c.steps_per_update = 1;

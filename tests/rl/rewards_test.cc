@@ -1,4 +1,4 @@
-// The instinct reward r_I and the transfer reward r* (SPEC §6) against hand-computed values.
+// The instinct reward r_I and the transfer reward r* (MODEL.md §6) against hand-computed values.
 #include "rl/rewards.h"
 
 #include "rl/train_config.h"
@@ -84,7 +84,7 @@ TEST(Rewards, RewardFormKeySelectsTheForm) {
   }
   TrainConfig d;
   validate(d);
-  EXPECT_EQ(d.instinct.reward.form, InstinctRewardForm::code);  // SPEC default
+  EXPECT_EQ(d.instinct.reward.form, InstinctRewardForm::code);  // MODEL.md default
 }
 
 // DEVIATION: the activation cost kappa (1 - m_c) scale/len, subtracted in any form; 0 = off

@@ -1,4 +1,4 @@
-// The Box2D reference world (sim/reference) against the MuJoCo characterization of SPEC §3.3/§3.4.
+// The Box2D reference world (sim/reference) against the MuJoCo characterization of MODEL.md §3.3/§3.4.
 #include "sim/reference/box2d_world.h"
 
 #include <gtest/gtest.h>
@@ -26,7 +26,7 @@ struct TestVector {
   double tol_pos, tol_vel;
 };
 
-// MuJoCo 2.2.2, start at rest at the origin, yaw 0, constant ctrl (SPEC §3.3 "Test vectors").
+// MuJoCo 2.2.2, start at rest at the origin, yaw 0, constant ctrl (MODEL.md §3.3 "Test vectors").
 // Tolerances, per case (measured deviations in README.md; a double-precision emulation of both
 // integrators gives the same deviations, so they are not float32 round-off):
 // * (1, 0): pure translation; the COM velocity equals the origin velocity and Box2D's implicit
@@ -37,7 +37,7 @@ struct TestVector {
 //   term with w_{n+1}^2 instead of w_n^2, a persistent offset h c w^2 = 3.2e-4 m/s at w = 2.9,
 //   which integrates to 3.5e-5 m over 10 env steps -> positions 1e-4, velocities 1e-3.
 // * unsaturated servo (0.5, 0.3), (0.02, 0.5): the servo chatters (per-substep loop gain 4.9,
-//   SPEC §3.3) and amplifies that O(h) difference while it is in its linear band (measured
+//   MODEL.md §3.3) and amplifies that O(h) difference while it is in its linear band (measured
 //   dw 1.9e-2 after one env step) -> positions 2e-4, velocities 5e-2; longer horizons diverge.
 const TestVector kVectors[] = {
     {1.0f, 0.0f, 1, 0.000626, 0, 0, 0.056610, 0, 0, 1e-5, 1e-5},
@@ -97,7 +97,7 @@ TEST(Box2DWorld, ForwardSpeed) {
   const float v25 = w.robot().vx;
   for (int i = 25; i < 1000; ++i) w.step(1, 0);
   const RobotBody r = w.robot();
-  std::printf("v(25) = %.5f m/s (SPEC 0.927), v(1000) = %.5f m/s (1.5), x(1000) = %.3f m (29.2)\n",
+  std::printf("v(25) = %.5f m/s (MODEL.md 0.927), v(1000) = %.5f m/s (1.5), x(1000) = %.3f m (29.2)\n",
               static_cast<double>(v25), static_cast<double>(r.vx), static_cast<double>(r.x));
   EXPECT_NEAR(v25, 0.927, 1e-3);
   EXPECT_NEAR(r.vx, 1.5, 1e-3);
@@ -106,10 +106,10 @@ TEST(Box2DWorld, ForwardSpeed) {
 }
 
 TEST(Box2DWorld, TurnRateTable) {
-  // mean w from (theta(300) - theta(50)) / 5 s, constant u1 from rest, no thrust (SPEC §3.3)
+  // mean w from (theta(300) - theta(50)) / 5 s, constant u1 from rest, no thrust (MODEL.md §3.3)
   const float u1s[] = {0.0f, 0.02f, 0.05f, 0.1f, 0.2f, 0.3f, 0.5f, 0.7f, 0.9f, 0.95f, 1.0f};
   const double spec[] = {0, 0, 0, 0.03, 0.50, 0.78, 1.36, 2.06, 2.81, 3.00, 3.00};
-  std::printf("  u1    mean w(+u1)  mean w(-u1)  SPEC\n");
+  std::printf("  u1    mean w(+u1)  mean w(-u1)  MODEL.md\n");
   for (size_t i = 0; i < std::size(u1s); ++i) {
     double mean[2];
     for (int s = 0; s < 2; ++s) {
@@ -142,7 +142,7 @@ TEST(Box2DWorld, RobotStopsAgainstButton) {
   }
   const RobotBody r = w.robot();
   std::printf(
-      "robot vs button: origin at %.4f from the button centre (SPEC 0.25), closest %.4f, "
+      "robot vs button: origin at %.4f from the button centre (MODEL.md 0.25), closest %.4f, "
       "first touch step %d, |v| = %.2e, y = %.2e\n",
       static_cast<double>(1.0f - r.x), static_cast<double>(min_d), first_touch,
       static_cast<double>(std::hypot(r.vx, r.vy)), static_cast<double>(r.y));
@@ -191,7 +191,7 @@ TEST(Box2DWorld, BoxFloorFriction) {
       const double along = 0.6 * b.x + 0.8 * b.y;
       const double across = -0.8 * b.x + 0.6 * b.y;
       std::printf(
-          "%s: box launched at 1 m/s stops after %.4f m (SPEC 0.051) in %d steps (~6), "
+          "%s: box launched at 1 m/s stops after %.4f m (MODEL.md 0.051) in %d steps (~6), "
           "sideways %+.1e m, yaw change %+.1e\n",
           mode.name, along, n, across, static_cast<double>(b.yaw - 0.3f));
       if (mode.asserted) {

@@ -1,4 +1,4 @@
-// The box's floor friction (step_box, SPEC §3.4) against an independent solution of the same
+// The box's floor friction (step_box, MODEL.md §3.4) against an independent solution of the same
 // problem: one substep's velocity is the minimiser of
 //   f(v) = |v - v0|^2_M / 2 + sum_i cap |slip_i(v)|   (cap = mu m g h / 20, 20 footprint points),
 // the maximum-dissipation (Coulomb) impulses. The reference here minimises it in double precision
@@ -25,7 +25,7 @@ struct Problem {
   double m = 0, inertia = 0, cap = 0;
 };
 
-// The footprint of SPEC §3.4: the corners of the central square and of the four corner columns.
+// The footprint of MODEL.md §3.4: the corners of the central square and of the four corner columns.
 Problem make_problem(const BoxModel& bm) {
   Problem p;
   const double h = bm.half_size_m, o = bm.column_offset_m, ch = bm.column_half_size_m;
@@ -129,7 +129,7 @@ double min_slip(const Problem& p, const V3& v, double* max_slip) {
 // box pivots about it), and the box stopping; half the draws turn about a footprint point.
 // * Sliding and pivoting boxes (step_box's damped Newton passes and exact pivot solve): 2e-6 m/s on
 //   the centre's velocity and 2e-5 rad/s on the spin (float solutions of velocities ~0.01-1 m/s;
-//   measured worst 8.2e-8 m/s and 3.4e-7 rad/s). The ninth session's Newton-then-Gauss-Seidel
+//   measured worst 8.2e-8 m/s and 3.4e-7 rad/s). The Newton-then-Gauss-Seidel of 77e37d1
 //   missed this on ~55 of the pivoting and ~70 of the sliding cases, by up to 2.6e-4 m/s.
 // * Nearly stopping boxes (no point faster than mu g h, the speed one substep of friction takes)
 //   and nearly pivoting ones (a point under 1 % of the fastest) can still end in Gauss-Seidel's

@@ -1,4 +1,4 @@
-// Contacts of the Point robot, the box and the buttons (sim/contacts.h, SPEC §3.4): box floor
+// Contacts of the Point robot, the box and the buttons (sim/contacts.h, MODEL.md §3.4): box floor
 // friction against the measured MuJoCo figures, robot-button stops, robot pushing the box,
 // momentum conservation of the impulses, the broad phase's conservativeness.
 #include "sim/contacts.h"
@@ -18,7 +18,7 @@ constexpr int kSubsteps = 10;
 constexpr float kG = 9.81f;
 constexpr float kButtonR = 0.1f;
 
-// The exact MuJoCo substep of the free robot (SPEC §3.2): implicit joint damping, no contacts.
+// The exact MuJoCo substep of the free robot (MODEL.md §3.2): implicit joint damping, no contacts.
 void robot_substep(const RobotModel& rm, RobotBody& r, float u0, float u1) {
   const double h = static_cast<double>(kH);
   const double m = static_cast<double>(rm.mass_kg);
@@ -82,7 +82,7 @@ struct World {
 
 float hypotf2(float x, float y) { return std::sqrt(x * x + y * y); }
 
-// ---- the test's own integrator against SPEC §3.3's MuJoCo vectors ---------------------------------
+// ---- the test's own integrator against MODEL.md §3.3's MuJoCo vectors ---------------------------------
 
 TEST(ContactsTestRobot, FreeSubstepMatchesMujocoVectors) {
   World w;
@@ -231,7 +231,7 @@ TEST(ContactsTestButton, SideDriftStopsAtTwoRadii) {
   EXPECT_NEAR(min_dist, 0.2f, 0.002f);
   EXPECT_TRUE(touched);
   // never through: the impact's impulse (through the origin, not the COM) starts the yaw servo's
-  // chatter (SPEC §3.3), so the robot wiggles against the button and slowly slides off sideways
+  // chatter (MODEL.md §3.3), so the robot wiggles against the button and slowly slides off sideways
   EXPECT_LT(w.robot.y, w.buttons[0].y - 0.19f);
 }
 
@@ -508,7 +508,7 @@ namespace {
 // the robot shoves the box into a button that fits the box's notch: the robot-box-button chain
 // (mass ratio 40, static button) comes to rest without interpenetration. "At rest" on average: the
 // pinned chain chatters substep by substep (the robot's vx within about -0.02 .. +0.005 m/s, the box
-// rocking about its contact with vy ~ 0.03 m/s, with the ninth session's box friction as with the
+// rocking about its contact with vy ~ 0.03 m/s, with the box friction of 77e37d1 as with the
 // exact one), so one sample of vx says little; its mean over the last 10 env steps and its range do.
 TEST(ContactsTest, BoxPinnedAgainstButton) {
   World w;

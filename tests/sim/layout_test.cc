@@ -1,4 +1,4 @@
-// Layout sampling (SPEC §1.3, §1A) over many seeds: the keepout rule for every pair, the fixed
+// Layout sampling (MODEL.md §1.3, §1A) over many seeds: the keepout rule for every pair, the fixed
 // objects of Task Goal / Task Push, the sampling regions, zero start cost, determinism.
 #include "sim/layout.h"
 

@@ -1,4 +1,4 @@
-// Pseudo-lidar (SPEC §2, obs_lidar_pseudo) and the 92-float observation layout, on hand-built
+// Pseudo-lidar (MODEL.md §2, obs_lidar_pseudo) and the 92-float observation layout, on hand-built
 // worlds: bins, closeness values, aliasing, wrap-around, ranges per group, the sensor blocks.
 #include "sim/lidar.h"
 

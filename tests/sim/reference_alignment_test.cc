@@ -75,7 +75,7 @@ TEST(ReferenceAlignment, FreeMotionFullThrust) {
   // Pure translation: the COM velocity equals the origin velocity and Box2D's implicit linear
   // damping is MuJoCo's implicit slide damping; only float32 rounding of Box2D's state remains
   // (measured 3.8e-5 m after 2.4 m of travel; a double emulation of Box2D's update gives 8e-10 m,
-  // a float one 3.1e-5 m). yaw stays exactly 0. Asserted: the issue's 1e-4.
+  // a float one 3.1e-5 m). yaw stays exactly 0. Asserted: the 1e-4 target.
   const FreeDeviation d = free_run(1.0f, 0.0f, 100);
   std::printf("free (1, 0) 100 steps: max |dx|,|dy| = %.3e m, max |dyaw| = %.3e rad\n", d.pos, d.yaw);
   EXPECT_LE(d.pos, 1e-4);
@@ -84,9 +84,9 @@ TEST(ReferenceAlignment, FreeMotionFullThrust) {
 
 // Saturated turns (|u1 - 0.3 w| >= 0.05 throughout: servo torque constant, no chatter, no chaos).
 // Measured maxima over the 100 steps (the printout): without thrust 1.10e-4 m and 3.4e-5 rad; with
-// full thrust (u0 = +-1) 1.22e-4 m and 1.86e-4 rad. The issue's 1e-4 is NOT met by Box2D here; the
+// full thrust (u0 = +-1) 1.22e-4 m and 1.86e-4 rad. The 1e-4 target is NOT met by Box2D here; the
 // cause is the integrators, not float32: a double-precision emulation of both (MuJoCo's Euler with
-// implicit joint damping on the ORIGIN's generalized coordinates, SPEC §3.2, vs Box2D's
+// implicit joint damping on the ORIGIN's generalized coordinates, MODEL.md §3.2, vs Box2D's
 // semi-implicit Euler on the COM with the damping formulation of box2d_world.h) reproduces these
 // numbers to 2 digits (1.10e-4 / 1.5e-5 and 1.18e-4 / 1.87e-4).
 // * positions: Box2D advances the COM, so the origin velocity it implies, v_c - w_{n+1} x r_{n+1},
@@ -117,17 +117,17 @@ TEST(ReferenceAlignment, FreeMotionSaturatedTurns) {
       EXPECT_LE(d.pos, 1.3e-4) << "u = (" << u0 << ", " << u1 << ")";
       EXPECT_LE(d.yaw, u0 == 0.0f ? 5e-5 : 2e-4) << "u = (" << u0 << ", " << u1 << ")";
     }
-  std::printf("free saturated turns, worst: %.3e m, %.3e rad (issue target 1e-4)\n", worst.pos, worst.yaw);
+  std::printf("free saturated turns, worst: %.3e m, %.3e rad (target 1e-4)\n", worst.pos, worst.yaw);
 }
 
 // ---------------------------------------------------------------------------------------------
-// Unsaturated servo: chatters (per-substep loop gain 4.9, SPEC §3.3), chaotic, so trajectories
+// Unsaturated servo: chatters (per-substep loop gain 4.9, MODEL.md §3.3), chaotic, so trajectories
 // diverge; compare the mean turn rate (theta(300) - theta(50)) / 5 s.
 TEST(ReferenceAlignment, UnsaturatedServoMeanTurnRate) {
   const TaskParams p = bare_params();
   const float u1s[] = {0.1f, 0.2f, 0.3f, 0.5f, 0.7f, 0.9f};
   const double spec[] = {0.03, 0.50, 0.78, 1.36, 2.06, 2.81};
-  std::printf("  u1    twin      Box2D     SPEC\n");
+  std::printf("  u1    twin      Box2D     MODEL.md\n");
   for (size_t k = 0; k < 6; ++k) {
     World twin = twin_world(0, 0, 0);
     Box2DWorld ref(p.robot_model, p.box_model, box2d_scene(0, 0, 0));
@@ -143,7 +143,7 @@ TEST(ReferenceAlignment, UnsaturatedServoMeanTurnRate) {
     const double twin_rate = (twin.yaw - t0) / (250 * 0.02);
     const double ref_rate = (ref.robot().yaw - r0) / (250 * 0.02);
     std::printf("  %.2f  %+.4f   %+.4f   %+.2f\n", static_cast<double>(u1s[k]), twin_rate, ref_rate, spec[k]);
-    // measured |twin - Box2D| <= 0.0043 rad/s (u1 = 0.3); both within 0.02 of the SPEC table
+    // measured |twin - Box2D| <= 0.0043 rad/s (u1 = 0.3); both within 0.02 of the MODEL.md §3.3 table
     EXPECT_NEAR(twin_rate, ref_rate, 0.02) << "u1 = " << u1s[k];
   }
 }
@@ -151,7 +151,7 @@ TEST(ReferenceAlignment, UnsaturatedServoMeanTurnRate) {
 // ---------------------------------------------------------------------------------------------
 // Contact scenes. Three contact models are involved and they differ by construction:
 // * MuJoCo (the original): soft contacts (solref 0.02 s, solimp 0.9/0.95), penetration of a few mm,
-//   pyramidal friction cones, 3-D box that bounces and hops while pushed (SPEC §3.4);
+//   pyramidal friction cones, 3-D box that bounces and hops while pushed (MODEL.md §3.4);
 // * the twin (sim/contacts.h): one pass of velocity-level impulses per substep (restitution 0,
 //   mu 1) plus positional correction down to a 1 mm slop, box floor friction in step_box;
 // * Box2D: sequential impulses (8 velocity / 3 position iterations) with warm starting, 5 mm
@@ -202,7 +202,7 @@ TEST(ReferenceAlignment, HeadOnPush) {
   // solver). Box2D keeps the box exactly on y = 0; the twin's box drifts 0.013 m sideways (yaw
   // 3e-3 rad) because its contact points are resolved one after another (order-dependent
   // impulses, an asymmetry that grows while pushing). MuJoCo's box also bounces and wanders
-  // (SPEC §3.4). Asserted |y| < 0.02 m.
+  // (MODEL.md §3.4). Asserted |y| < 0.02 m.
   EXPECT_GT(r.twin_box.x, 1.0f);
   EXPECT_GT(r.ref_box.x, 1.0f);
   EXPECT_EQ(r.twin_contact_step, r.ref_contact_step);
@@ -217,7 +217,7 @@ TEST(ReferenceAlignment, OffCentrePushSpinsTheBoxAway) {
               static_cast<double>(r.twin_box.x), static_cast<double>(r.twin_box.y), static_cast<double>(r.twin_box.yaw),
               static_cast<double>(r.ref_box.x), static_cast<double>(r.ref_box.y), static_cast<double>(r.ref_box.yaw));
   // The push acts 0.15 m below the box centre, so the box turns counter-clockwise (yaw > 0) and
-  // slides off to +y (SPEC §3.4: "spins the box away within ~50 steps"). Measured after 150
+  // slides off to +y (MODEL.md §3.4: "spins the box away within ~50 steps"). Measured after 150
   // steps: yaw 1.725 (twin) vs 1.719 (Box2D), position (0.874, 0.363) vs (0.847, 0.363). Asserted:
   // the qualitative outcome (|yaw| > 0.3, same sign) plus coarse agreement, yaw within 0.1 rad and
   // position within 0.05 m: the box leaves the robot sliding against its corner, and the
@@ -250,7 +250,7 @@ TEST(ReferenceAlignment, RobotStopsAgainstButton) {
   const RobotBody tr{static_cast<float>(twin.x), static_cast<float>(twin.y), static_cast<float>(twin.yaw), 0, 0, 0};
   const bool twin_touch = robot_touches_button(p.robot_model, tr, twin.buttons[0], p.buttons_size_m);
   const bool ref_touch = (ref.touched_buttons() & 1u) != 0;
-  std::printf("button: origin-centre distance twin %.5f Box2D %.5f (SPEC 0.25); touched twin %d Box2D %d\n", twin_d,
+  std::printf("button: origin-centre distance twin %.5f Box2D %.5f (MODEL.md 0.25); touched twin %d Box2D %d\n", twin_d,
               ref_d, twin_touch ? 1 : 0, ref_touch ? 1 : 0);
   // The nose face (0.15 ahead of the origin) meets the button circle (r 0.1): rest at 0.25 minus
   // the resting overlap each solver keeps, up to its slop: measured 0.2490 (twin, 1 mm slop) and

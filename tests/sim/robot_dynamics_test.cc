@@ -1,4 +1,4 @@
-// The exact substep integrator against the MuJoCo 2.2.2 test vectors of SPEC §3.3.
+// The exact substep integrator against the MuJoCo 2.2.2 test vectors of MODEL.md §3.3.
 #include "sim/robot_dynamics.h"
 
 #include <gtest/gtest.h>
@@ -16,7 +16,7 @@ struct Vector {
   double x, y, yaw, vx, vy, wz, acc_fwd, acc_left;
 };
 
-// SPEC §3.3, "Test vectors (MuJoCo 2.2.2, start at rest at origin, yaw 0, constant ctrl)"
+// MODEL.md §3.3, "Test vectors (MuJoCo 2.2.2, start at rest at origin, yaw 0, constant ctrl)"
 constexpr Vector kVectors[] = {
     {1.0, 0.0, 1, 0.000626, 0, 0, 0.056610, 0, 0, 2.78175, 0},
     {1.0, 0.0, 10, 0.051445, 0, 0, 0.479023, 0, 0, 1.96766, 0},
@@ -66,7 +66,7 @@ TEST(RobotDynamics, TerminalSpeedAndTimeConstant) {
   World w;
   w.box = {100, 100, 0, 0, 0, 0};
   for (int s = 0; s < 25; ++s) step_physics(params, w, 1, 0);
-  EXPECT_NEAR(w.vx, 0.927, 1e-3);  // SPEC §3.3: 0.927 m/s after 25 steps from rest
+  EXPECT_NEAR(w.vx, 0.927, 1e-3);  // MODEL.md §3.3: 0.927 m/s after 25 steps from rest
   for (int s = 0; s < 975; ++s) step_physics(params, w, 1, 0);
   EXPECT_NEAR(w.vx, 1.5, 1e-4);  // terminal speed 30 |u0| capped at 1.5 m/s
   EXPECT_NEAR(w.x, 29.2, 0.05);  // 29.2 m in 1000 steps at full thrust

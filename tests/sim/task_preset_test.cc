@@ -1,4 +1,4 @@
-// Task presets (sim/task_preset.h): the shipped data/tasks/*.toml spell out the SPEC's values and
+// Task presets (sim/task_preset.h): the shipped data/tasks/*.toml spell out MODEL.md's values and
 // load to exactly default_task_params; errors name file, line and key.
 #include "sim/task_preset.h"
 

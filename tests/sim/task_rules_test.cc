@@ -1,6 +1,6 @@
-// Reward, cost, goal-event and episode rules of the three tasks (SPEC §1.4-§1.7, §1A) on hand-built
+// Reward, cost, goal-event and episode rules of the three tasks (MODEL.md §1.4-§1.7, §1A) on hand-built
 // worlds: every World below is constructed field by field, so each expectation is a number the
-// SPEC gives directly (no layout sampling involved unless the rule is about a re-draw).
+// MODEL.md gives directly (no layout sampling involved unless the rule is about a re-draw).
 #include "sim/task_rules.h"
 
 #include <gtest/gtest.h>
@@ -203,7 +203,7 @@ TEST(TaskRulesGoal, StepWorldGoalEventBonusRespawnTimerBaseline) {
 TEST(TaskRulesGoal, RespawnKeepsKeepoutSumsToCurrentPositions) {
   const TaskParams p = default_task_params(Task::goal);
   World w = goal_event_world(p);
-  // robot and box away from their sampled places (current positions count, SPEC §1.7)
+  // robot and box away from their sampled places (current positions count, MODEL.md §1.7)
   w.x = 0.6;
   w.y = 0.4;
   w.box = {-0.5f, -0.5f, 1.0f, 0.0f, 0.0f, 0.0f};
