@@ -2,7 +2,7 @@
 // thread), when the OpenMP default is exactly 2 threads and no region is active; else one after the
 // other. For the PPO update's actor and critic towers (equal cost): one fork/join per pair instead of
 // one per GEMM and per reduction (≈ 30 per chunk), which on a shared 2-core machine costs more than
-// the work it splits (measured, docs/TRAINING.md "Paper scale"). The kernels' results do not depend
+// the work it splits (measured, docs/RESULTS.md "Paper scale"). The kernels' results do not depend
 // on the thread count, so neither do the results here. An exception from either is rethrown.
 #pragma once
 
