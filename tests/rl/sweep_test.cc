@@ -1,5 +1,5 @@
 // ir2l sweep (rl/sweep.h) with the sweep-smoke preset: the table's contents against the trials' run
-// folders, resume after a simulated kill, sharding + merge, jobs run by another session (the MPI
+// folders, resume after a simulated kill, sharding + merge, jobs run by another SweepSession (the MPI
 // work queue's contract), and bad input.
 #include "rl/sweep.h"
 
@@ -165,7 +165,7 @@ TEST_F(Sweep, ShardsMergeIntoThePlainTable) {
   for (const auto& d : {d1, d2, m, other.out_dir}) fs::remove_all(d);
 }
 
-// the MPI work queue's contract without MPI: one session prepares the folder and keeps the books,
+// the MPI work queue's contract without MPI: one SweepSession prepares the folder and keeps the books,
 // another (built from the same options, never prepared: another rank) runs the jobs
 TEST_F(Sweep, JobsRunByAnotherSessionGiveThePlainTable) {
   const std::string dir = test::temp_dir("sweep_session");
