@@ -15,12 +15,16 @@ BatchEnv::BatchEnv(const TaskParams& params, int num_worlds, uint64_t seed, Batc
   if (num_worlds <= 0)
     throw std::invalid_argument("number of worlds must be > 0 (got " + std::to_string(num_worlds) + ")");
   if (std::string err = validate(params); !err.empty()) throw std::invalid_argument("task parameters: " + err);
+  if (options.first_world < 0 || options.first_world > INT32_MAX - num_worlds)
+    throw std::invalid_argument("first world index out of range (got " + std::to_string(options.first_world) + ")");
   state_.resize(num_worlds, round_up(num_worlds, kBlock), params.buttons_num, params.hazards_num);
 }
 
 void BatchEnv::reset_world(int w, uint32_t episode) {
+  if (w < 0 || w >= state_.num_worlds)
+    throw std::out_of_range("BatchEnv::reset_world: world " + std::to_string(w) + " out of range");
   World world;
-  sim::reset_world(params_, seed_, w, episode, world);
+  sim::reset_world(params_, seed_, options_.first_world + w, episode, world);
   store_world(world, state_, w);
 }
 
@@ -81,13 +85,13 @@ void BatchEnv::step_plain(const float* actions, const StepOutput& out) {
   for (int w = 0; w < n; ++w) {
     const auto i = static_cast<size_t>(w);
     World world = load_world(state_, w);
-    const StepResult r = step_world(params_, seed_, w, world, actions[i], actions[stride + i]);
+    const StepResult r = step_world(params_, seed_, options_.first_world + w, world, actions[i], actions[stride + i]);
     float o[kObsDim];
     observe_world(params_, world, o);
     if (r.done) {
       if (out.terminal_obs)
         for (int f = 0; f < kObsDim; ++f) out.terminal_obs[static_cast<size_t>(f) * stride + i] = o[f];
-      sim::reset_world(params_, seed_, w, world.episode + 1, world);
+      sim::reset_world(params_, seed_, options_.first_world + w, world.episode + 1, world);
       observe_world(params_, world, o);
     }
     for (int f = 0; f < kObsDim; ++f) out.obs[static_cast<size_t>(f) * stride + i] = o[f];

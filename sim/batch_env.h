@@ -33,6 +33,10 @@ struct StepOutput {
 struct BatchEnvOptions {
   int num_threads = 0;  // 0: OpenMP default
   StepMode mode = StepMode::fast;
+  // world w of this batch is world first_world + w of the seeded population: its layouts and goal
+  // re-spawns are those of that world in a batch of more worlds with the same seed (the Python
+  // single-world env is world i of a vector env this way)
+  int first_world = 0;
 };
 
 class BatchEnv {
@@ -51,6 +55,9 @@ class BatchEnv {
   void reset(float* obs);
   // actions: [2][stride] (u0 thrust, u1 turn), clipped to [-1, 1] inside
   void step(const float* actions, const StepOutput& out);
+  // starts episode `episode` of world w alone (the layout of (seed, first_world + w, episode)), as an
+  // auto-reset would; call observe() after
+  void reset_world(int w, uint32_t episode);
 
   // scene setup (replay): overrides the sampled layout of one world; call observe() after
   void set_robot_pose(int world, float x, float y, float yaw);
@@ -59,7 +66,6 @@ class BatchEnv {
   void observe(float* obs) const;
 
  private:
-  void reset_world(int w, uint32_t episode);
   void step_plain(const float* actions, const StepOutput& out);
   void step_fast(const float* actions, const StepOutput& out);
 

@@ -448,7 +448,7 @@ void BatchEnv::step_fast(const float* actions, const StepOutput& out) {
         if (p.task == Task::buttons) sc.goal_met[i] = goal_met(p, world);
         if (sc.goal_met[i]) {
           sc.reward[i] += p.reward_goal;
-          if (!on_goal_met(p, seed_, w, world)) done[i] = 1;
+          if (!on_goal_met(p, seed_, options_.first_world + w, world)) done[i] = 1;
           store_world(world, st, w);
         }
       }
@@ -470,7 +470,7 @@ void BatchEnv::step_fast(const float* actions, const StepOutput& out) {
               out.terminal_obs[static_cast<size_t>(f) * ustride + static_cast<size_t>(w)] =
                   out.obs[static_cast<size_t>(f) * ustride + static_cast<size_t>(w)];
           World world;
-          sim::reset_world(params_, seed_, w, st.episode[static_cast<size_t>(w)] + 1, world);
+          sim::reset_world(params_, seed_, options_.first_world + w, st.episode[static_cast<size_t>(w)] + 1, world);
           store_world(world, st, w);
           float o[kObsDim];
           observe_world(p, world, o);
