@@ -23,8 +23,10 @@ void check_backward(const char* fn, const float* W, const DenseShape& s, const f
   if (out.dX != nullptr) require_matrix(out.dX, s.in, s.batch, out.lddx, fn, "dX");
 }
 
-GemmArgs dw_args(const DenseShape& s, const float* X, int ldx, const float* dZ, int lddz, const DenseGrads& out) {
+GemmArgs dw_args(const DenseShape& s, const float* X, int ldx, const float* dZ, int lddz, const DenseGrads& out,
+                 Precision precision) {
   GemmArgs g;  // dW[H][D] = dZ[H][N] · (X[D][N])ᵀ
+  g.precision = precision;
   g.trans_b = true;
   g.M = s.out;
   g.N = s.in;
@@ -39,8 +41,10 @@ GemmArgs dw_args(const DenseShape& s, const float* X, int ldx, const float* dZ, 
   return g;
 }
 
-GemmArgs dx_args(const float* W, const DenseShape& s, const float* dZ, int lddz, const DenseGrads& out) {
+GemmArgs dx_args(const float* W, const DenseShape& s, const float* dZ, int lddz, const DenseGrads& out,
+                 Precision precision) {
   GemmArgs g;  // dX[D][N] = (W[H][D])ᵀ · dZ[H][N]
+  g.precision = precision;
   g.trans_a = true;
   g.M = s.in;
   g.N = s.batch;
@@ -84,19 +88,19 @@ void dz_and_db_row(const float* y, float* dy, int n, bool tanh_act, float* db, b
 }  // namespace
 
 void dense_backward(const float* W, const DenseShape& s, const float* X, int ldx, const float* Y, int ldy, float* dY,
-                    int lddy, Activation act, const DenseGrads& out) {
+                    int lddy, Activation act, const DenseGrads& out, Precision precision) {
   check_backward("dense_backward", W, s, X, ldx, Y, ldy, dY, lddy, act, out);
   const bool th = act == Activation::kTanh;
 #pragma omp parallel for schedule(static) if (s.out * static_cast <long>(s.batch) > 32768)
   for (int i = 0; i < s.out; ++i)
     dz_and_db_row(th ? Y + static_cast<long>(i) * ldy : nullptr, dY + static_cast<long>(i) * lddy, s.batch, th,
                   out.db + i, out.accumulate);
-  gemm(dw_args(s, X, ldx, dY, lddy, out), true);
-  if (out.dX != nullptr) gemm(dx_args(W, s, dY, lddy, out), true);
+  gemm(dw_args(s, X, ldx, dY, lddy, out, precision), true);
+  if (out.dX != nullptr) gemm(dx_args(W, s, dY, lddy, out, precision), true);
 }
 
 void dense_backward_plain(const float* W, const DenseShape& s, const float* X, int ldx, const float* Y, int ldy,
-                          float* dY, int lddy, Activation act, const DenseGrads& out) {
+                          float* dY, int lddy, Activation act, const DenseGrads& out, Precision precision) {
   check_backward("dense_backward_plain", W, s, X, ldx, Y, ldy, dY, lddy, act, out);
   for (int i = 0; i < s.out; ++i) {
     float sum = 0.0f;
@@ -110,8 +114,8 @@ void dense_backward_plain(const float* W, const DenseShape& s, const float* X, i
     }
     out.db[i] = out.accumulate ? out.db[i] + sum : sum;
   }
-  gemm_plain(dw_args(s, X, ldx, dY, lddy, out));
-  if (out.dX != nullptr) gemm_plain(dx_args(W, s, dY, lddy, out));
+  gemm_plain(dw_args(s, X, ldx, dY, lddy, out, precision));
+  if (out.dX != nullptr) gemm_plain(dx_args(W, s, dY, lddy, out, precision));
 }
 
 }  // namespace ir2l::kernels

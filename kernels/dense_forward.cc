@@ -7,7 +7,7 @@ namespace ir2l::kernels {
 namespace {
 
 GemmArgs forward_args(const char* fn, const float* W, const float* b, const DenseShape& s, const float* X, int ldx,
-                      float* Y, int ldy, Activation act) {
+                      float* Y, int ldy, Activation act, Precision precision) {
   require_positive(s.in, fn, "shape.in");
   require_positive(s.out, fn, "shape.out");
   require_positive(s.batch, fn, "shape.batch");
@@ -27,24 +27,25 @@ GemmArgs forward_args(const char* fn, const float* W, const float* b, const Dens
   g.ldc = ldy;
   g.bias = b;
   g.act = act;
+  g.precision = precision;
   return g;
 }
 
 }  // namespace
 
 void dense_forward(const float* W, const float* b, const DenseShape& s, const float* X, int ldx, float* Y, int ldy,
-                   Activation act) {
-  gemm(forward_args("dense_forward", W, b, s, X, ldx, Y, ldy, act), true);
+                   Activation act, Precision precision) {
+  gemm(forward_args("dense_forward", W, b, s, X, ldx, Y, ldy, act, precision), true);
 }
 
 void dense_forward_serial(const float* W, const float* b, const DenseShape& s, const float* X, int ldx, float* Y,
-                          int ldy, Activation act) {
-  gemm(forward_args("dense_forward_serial", W, b, s, X, ldx, Y, ldy, act), false);
+                          int ldy, Activation act, Precision precision) {
+  gemm(forward_args("dense_forward_serial", W, b, s, X, ldx, Y, ldy, act, precision), false);
 }
 
 void dense_forward_plain(const float* W, const float* b, const DenseShape& s, const float* X, int ldx, float* Y,
-                         int ldy, Activation act) {
-  gemm_plain(forward_args("dense_forward_plain", W, b, s, X, ldx, Y, ldy, act));
+                         int ldy, Activation act, Precision precision) {
+  gemm_plain(forward_args("dense_forward_plain", W, b, s, X, ldx, Y, ldy, act, precision));
 }
 
 }  // namespace ir2l::kernels

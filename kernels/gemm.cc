@@ -2,10 +2,12 @@
 #include "kernels/gemm.h"
 
 #include <omp.h>
+#include <xmmintrin.h>
 
 #include <algorithm>
 
 #include "common/aligned.h"
+#include "kernels/bf16_gemm_hw.h"
 #include "kernels/check.h"
 #include "kernels/simd.h"
 #include "kernels/simd_tanh.h"
@@ -140,8 +142,15 @@ void pack_b(const GemmArgs& g, int k0, int kc, int n0, int cols, float* bp) {
   }
 }
 
+// MXCSR with flush-to-zero (bit 15) and denormals-are-zero (bit 6): the BF16 units' own rules, set
+// around the emulation's K loop only (the epilogue's tanh runs in the caller's mode, as on AMX)
+constexpr unsigned kFtzDaz = 0x8040u;
+
 // C block [rows][cols] (rows <= MR, cols <= NR) from packed ap [kc][MR], bp [kc][NR]
 // bias: per row (bias[r]); bias_cols: per column (bias_cols[c]); at most one is set
+// kBf16: ap and bp hold BF16-rounded values; the K loop runs with FTZ and DAZ, and the last K block
+// adds +0 (kernels/bf16.h): the emulation of the BF16 units, bit for bit
+template <bool kBf16>
 inline void micro_kernel(int kc, const float* __restrict ap, const float* __restrict bp, float* __restrict c, int ldc,
                          int rows, int cols, const float* bias, const float* bias_cols, bool first, bool last,
                          Activation act) {
@@ -168,6 +177,11 @@ inline void micro_kernel(int kc, const float* __restrict ap, const float* __rest
       for (int v = 0; v < kNV; ++v)
         acc[r][v] = r < rows ? vload_n(c + static_cast<long>(r) * ldc + v * kVW, cols - v * kVW) : vzero();
   }
+  unsigned csr = 0;
+  if constexpr (kBf16) {
+    csr = _mm_getcsr();
+    _mm_setcsr(csr | kFtzDaz);
+  }
   for (int k = 0; k < kc; ++k) {
 #if !defined(IR2L_KERNELS_SCALAR)
     __builtin_prefetch(bp + (k + kPfB) * kNR, 0, 3);
@@ -181,6 +195,15 @@ inline void micro_kernel(int kc, const float* __restrict ap, const float* __rest
 #pragma GCC unroll 8
       for (int v = 0; v < kNV; ++v) acc[r][v] = vfma(a, b[v], acc[r][v]);
     }
+  }
+  if constexpr (kBf16) {
+    if (last) {
+#pragma GCC unroll 16
+      for (int r = 0; r < kMR; ++r)
+#pragma GCC unroll 8
+        for (int v = 0; v < kNV; ++v) acc[r][v] = vadd(acc[r][v], vzero());
+    }
+    _mm_setcsr(csr);
   }
   if (last && act == Activation::kTanh) {
 #pragma GCC unroll 16
@@ -244,8 +267,11 @@ void run_task(const GemmArgs& g, int m0, int m1, int n0, int cols) {
     const float* btile = s.b.data();
     if (g.packed_b != nullptr)
       btile = g.packed_b + static_cast<long>(n0 / kNR) * g.K * kNR;
-    else
+    else {
       pack_b(g, k0, kc, n0, cols, s.b.data());
+      if (g.precision == Precision::kBf16)
+        bf16_round_inplace(s.b.data(), static_cast<std::size_t>((cols + kNR - 1) / kNR) * kc * kNR);
+    }
     // one A panel (MR x kc) against every B micro-panel of the tile (the packed tile stays in L2)
     for (int m = m0; m < m1; m += kMR) {
       const int rows = std::min(kMR, m1 - m);
@@ -255,8 +281,11 @@ void run_task(const GemmArgs& g, int m0, int m1, int n0, int cols) {
         const int pc = std::min(kNR, cols - p * kNR);
         const float* bp = btile + static_cast<long>(p) * kc * kNR;
         const float* bias_cols = (first && g.bias_cols != nullptr) ? g.bias_cols + n0 + p * kNR : nullptr;
-        micro_kernel(kc, ap, bp, cbase + static_cast<long>(m - m0) * ldc + p * kNR, ldc, rows, pc, bias, bias_cols,
-                     first, last, g.act);
+        float* c = cbase + static_cast<long>(m - m0) * ldc + p * kNR;
+        if (g.precision == Precision::kBf16)
+          micro_kernel<true>(kc, ap, bp, c, ldc, rows, pc, bias, bias_cols, first, last, g.act);
+        else
+          micro_kernel<false>(kc, ap, bp, c, ldc, rows, pc, bias, bias_cols, first, last, g.act);
       }
     }
   }
@@ -283,7 +312,9 @@ void pack_a_matrix(const GemmArgs& g, float* out, bool parallel) {
   for (int j = 0; j < jobs; ++j) {
     const int kb = j / n_mb, mb = j % n_mb;
     const int k0 = kb * kcb, kc = std::min(kcb, g.K - k0), m = mb * kMR;
-    pack_a(g, m, std::min(kMR, g.M - m), k0, kc, out + static_cast<long>(k0) * mpad + static_cast<long>(mb) * kc * kMR);
+    float* ap = out + static_cast<long>(k0) * mpad + static_cast<long>(mb) * kc * kMR;
+    pack_a(g, m, std::min(kMR, g.M - m), k0, kc, ap);
+    if (g.precision == Precision::kBf16) bf16_round_inplace(ap, static_cast<std::size_t>(kc) * kMR);
   }
 }
 
@@ -307,6 +338,7 @@ void pack_b_matrix(const GemmArgs& g, float* out) {
   else
     require_matrix(g.B, g.N, g.K, g.ldb, "pack_b_matrix", "B (transposed)");
   pack_b(g, 0, g.K, 0, g.N, out);
+  if (g.precision == Precision::kBf16) bf16_round_inplace(out, packed_b_size(g.N, g.K));
 }
 
 void gemm_rows(const GemmArgs& g, int m0, int m1) {
@@ -341,6 +373,9 @@ void check_gemm(const GemmArgs& g, const char* fn) {
 
 void gemm(const GemmArgs& g_in, bool parallel) {
   check_gemm(g_in, "gemm");
+  if (g_in.precision == Precision::kBf16 && g_in.packed_a == nullptr && g_in.packed_b == nullptr &&
+      bf16_gemm_hardware(g_in, parallel))
+    return;
   GemmArgs g = g_in;
   if (g.packed_a == nullptr) {
     Scratch& s = scratch();  // the calling thread's buffer, shared read-only with the team below

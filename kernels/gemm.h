@@ -12,12 +12,19 @@
 // element of C is produced by exactly one task with the same K order whatever the thread count, so
 // the result is bit-identical for any number of threads. `parallel` = false runs in the calling
 // thread (used inside an enclosing parallel region).
-// Plain twin (gemm_plain): Eigen products on mapped matrices, then std::tanh.
+// Plain twin (gemm_plain): Eigen products on mapped matrices, then std::tanh; for Precision::kBf16 a
+// scalar loop over the defined order of kernels/bf16.h (bit-identical to every BF16 path before the
+// activation).
+//
+// BF16 (GemmArgs::precision): without packed operands, gemm() runs on the fastest unit available
+// (bf16_active_path(): AMX, AVX512-BF16, or the emulation); with packed_a / packed_b (the packed
+// towers) on the emulation, which gives the same bits.
 #pragma once
 
 #include <cstddef>
 
 #include "kernels/activation.h"
+#include "kernels/bf16.h"
 
 namespace ir2l::kernels {
 
@@ -39,6 +46,9 @@ struct GemmArgs {
   const float* packed_b = nullptr;
   // optional: a bias per column of C (bias_cols[Nc]) instead of per row; not with bias or accumulate
   const float* bias_cols = nullptr;
+  // kBf16: A and B rounded to BF16, FP32 accumulation in the order kernels/bf16.h defines (a packed
+  // operand must have been packed with the same precision)
+  Precision precision = Precision::kFp32;
 };
 
 void gemm(const GemmArgs& g, bool parallel = true);

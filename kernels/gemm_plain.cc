@@ -1,4 +1,5 @@
-// Plain twin of gemm: Eigen products on mapped row-major matrices, then std::tanh.
+// Plain twin of gemm: Eigen products on mapped row-major matrices, then std::tanh; for BF16 a scalar
+// loop over the order that kernels/bf16.h defines.
 #include "kernels/eigen.h"
 #include <cmath>
 
@@ -6,11 +7,34 @@
 #include "kernels/gemm.h"
 
 namespace ir2l::kernels {
+namespace {
+
+// every element as the defined chain: start, K fused multiply-adds of BF16 values (DAZ, FTZ), +0
+void gemm_plain_bf16(const GemmArgs& g) {
+  for (int i = 0; i < g.M; ++i)
+    for (int j = 0; j < g.N; ++j) {
+      float& c = g.C[static_cast<long>(i) * g.ldc + j];
+      float acc = g.accumulate ? c : g.bias != nullptr ? g.bias[i] : g.bias_cols != nullptr ? g.bias_cols[j] : 0.0f;
+      for (int k = 0; k < g.K; ++k) {
+        const float a = g.trans_a ? g.A[static_cast<long>(k) * g.lda + i] : g.A[static_cast<long>(i) * g.lda + k];
+        const float b = g.trans_b ? g.B[static_cast<long>(j) * g.ldb + k] : g.B[static_cast<long>(k) * g.ldb + j];
+        acc = bf16_fma_step(bf16_round(a), bf16_round(b), acc);
+      }
+      acc = bf16_ftz(acc + 0.0f);
+      c = g.act == Activation::kTanh ? std::tanh(acc) : acc;
+    }
+}
+
+}  // namespace
 
 void gemm_plain(const GemmArgs& g) {
   check_gemm(g, "gemm_plain");
   require(g.packed_a == nullptr && g.packed_b == nullptr, "gemm_plain",
           "reads A and B themselves (no packed_a/packed_b)");
+  if (g.precision == Precision::kBf16) {
+    gemm_plain_bf16(g);
+    return;
+  }
   using RM = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   using CMap = Eigen::Map<const RM, 0, Eigen::OuterStride<>>;
   using MMap = Eigen::Map<RM, 0, Eigen::OuterStride<>>;

@@ -9,6 +9,7 @@
 
 #include "common/aligned.h"
 #include "kernels/activation.h"
+#include "kernels/bf16.h"
 
 namespace ir2l::kernels {
 
@@ -50,6 +51,9 @@ class Mlp {
   void zero_grads();
 
   AlignedVector<float> params, grads;
+  // the arithmetic of every product in this tower's forward and backward (kernels/bf16.h); the
+  // parameters and gradients themselves are always FP32
+  Precision precision = Precision::kFp32;
 
  private:
   std::vector<LayerLayout> layers_;

@@ -22,6 +22,7 @@ GemmArgs layer_args(const PackedTower::Layer& L, int N, const float* in, int ldi
   g.packed_a = L.a.data();
   g.bias = L.bias.data();
   g.act = L.act;
+  g.precision = L.precision;
   g.B = in;
   g.ldb = ldin;
   g.C = out;
@@ -51,6 +52,7 @@ void sample_major_columns(const PackedTower::Layer& lay, bool first, const float
   g.packed_b = lay.bt.data() + static_cast<long>(c0) * lay.in;  // panel c0 / NR starts at c0 * K
   g.bias_cols = lay.bias.data() + c0;
   g.act = lay.act;
+  g.precision = lay.precision;
   g.C = h + c0;
   g.ldc = ld;
   gemm(g, false);
@@ -174,8 +176,10 @@ void PackedTower::pack(const Mlp& net) {
     L.in = lay.in;
     L.out = lay.out;
     L.act = lay.act;
+    L.precision = net.precision;
     L.a.resize(packed_a_size(lay.out, lay.in));
     GemmArgs g;
+    g.precision = net.precision;
     g.M = lay.out;
     g.K = lay.in;
     g.A = net.W(l);
@@ -186,6 +190,7 @@ void PackedTower::pack(const Mlp& net) {
     if (l + 1 < net.num_layers() && lay.in <= gemm_max_packed_b_k()) {
       GemmArgs gb;  // op(B) = Wᵀ: B = W stored [out][in], read transposed
       gb.trans_b = true;
+      gb.precision = net.precision;
       gb.N = lay.out;
       gb.K = lay.in;
       gb.B = net.W(l);
@@ -198,6 +203,7 @@ void PackedTower::pack(const Mlp& net) {
   for (int l = 0; l + 1 < net.num_layers(); ++l)
     transposable_ = transposable_ && !layers_[static_cast<std::size_t>(l)].bt.empty();
   max_width_ = net.max_width();
+  precision_ = net.precision;
   valid_ = true;
 }
 

@@ -59,6 +59,7 @@ class PackedTower {
   int input_dim() const { return layers_.empty() ? 0 : layers_.front().in; }
   int output_dim() const { return layers_.empty() ? 0 : layers_.back().out; }
   int max_width() const { return max_width_; }
+  Precision precision() const { return precision_; }  // the source Mlp's at the last pack()
 
   // Y[out][N] (ldy >= N) of X[in][N] (ldx >= N); throws std::invalid_argument when not valid()
   void infer(const float* X, int ldx, int N, float* Y, int ldy, int threads = 0) const;
@@ -66,9 +67,10 @@ class PackedTower {
   struct Layer {
     int in = 0, out = 0;
     Activation act = Activation::kIdentity;
-    AlignedVector<float> a;     // packed_a_size(out, in) floats, pack_a_matrix layout
-    AlignedVector<float> bias;  // out floats
-    AlignedVector<float> bt;    // Wᵀ as B panels (packed_b_size(out, in)), hidden layers; empty: none
+    AlignedVector<float> a;                  // packed_a_size(out, in) floats, pack_a_matrix layout
+    AlignedVector<float> bias;               // out floats
+    AlignedVector<float> bt;                 // Wᵀ as B panels (packed_b_size(out, in)), hidden layers; empty: none
+    Precision precision = Precision::kFp32;  // of the packed values (BF16: rounded while packing)
   };
   const Layer& layer(int l) const { return layers_[static_cast<std::size_t>(l)]; }
 
@@ -78,6 +80,7 @@ class PackedTower {
  private:
   std::vector<Layer> layers_;
   int max_width_ = 0;
+  Precision precision_ = Precision::kFp32;
   bool valid_ = false;
   bool transposable_ = false;  // every hidden layer has bt
 };

@@ -17,9 +17,10 @@ void check_io(const char* fn, const Mlp& net, const float* X, int ldx, int N, co
   require_matrix(Y, net.output_dim(), N, ldy, fn, "Y");
 }
 
-using ForwardFn = void (*)(const float*, const float*, const DenseShape&, const float*, int, float*, int, Activation);
+using ForwardFn = void (*)(const float*, const float*, const DenseShape&, const float*, int, float*, int, Activation,
+                           Precision);
 using BackwardFn = void (*)(const float*, const DenseShape&, const float*, int, const float*, int, float*, int,
-                            Activation, const DenseGrads&);
+                            Activation, const DenseGrads&, Precision);
 
 void forward_train(const char* fn, ForwardFn f, const Mlp& net, const float* X, int ldx, int N,
                    TowerActivations& acts) {
@@ -30,7 +31,7 @@ void forward_train(const char* fn, ForwardFn f, const Mlp& net, const float* X, 
   int ldin = ldx;
   for (int l = 0; l < net.num_layers(); ++l) {
     const LayerLayout& L = net.layer(l);
-    f(net.W(l), net.b(l), DenseShape{L.in, L.out, N}, in, ldin, acts.out(l), acts.ld(), L.act);
+    f(net.W(l), net.b(l), DenseShape{L.in, L.out, N}, in, ldin, acts.out(l), acts.ld(), L.act, net.precision);
     in = acts.out(l);
     ldin = acts.ld();
   }
@@ -57,7 +58,7 @@ void backward(const char* fn, BackwardFn f, Mlp& net, const float* X, int ldx, i
     g.dX = l > 0 ? acts.grad(1 - cur) : nullptr;
     g.lddx = ld;
     g.accumulate = accumulate;
-    f(net.W(l), DenseShape{L.in, L.out, N}, in, ldin, acts.out(l), ld, acts.grad(cur), ld, L.act, g);
+    f(net.W(l), DenseShape{L.in, L.out, N}, in, ldin, acts.out(l), ld, acts.grad(cur), ld, L.act, g, net.precision);
     cur = 1 - cur;
   }
 }
@@ -94,6 +95,7 @@ void tower_infer(const Mlp& net, const float* X, int ldx, int N, float* Y, int l
     g.lda = lay.in;
     g.bias = net.b(l);
     g.act = lay.act;
+    g.precision = net.precision;
     AlignedVector<float>& buf = packed[static_cast<std::size_t>(l)];
     const std::size_t need = packed_a_size(g.M, g.K);
     if (buf.size() < need) buf.resize(need);
@@ -143,7 +145,8 @@ void tower_infer_plain(const Mlp& net, const float* X, int ldx, int N, float* Y,
     if (!last) o.resize(static_cast<std::size_t>(lay.out) * N);
     float* out = last ? Y : o.data();
     const int ldout = last ? ldy : N;
-    dense_forward_plain(net.W(l), net.b(l), DenseShape{lay.in, lay.out, N}, in, ldin, out, ldout, lay.act);
+    dense_forward_plain(net.W(l), net.b(l), DenseShape{lay.in, lay.out, N}, in, ldin, out, ldout, lay.act,
+                        net.precision);
     in = out;
     ldin = ldout;
   }
