@@ -10,6 +10,7 @@ option(IR2L_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(IR2L_BUILD_BENCH "Build the Google Benchmark targets" ON)
 option(IR2L_BOX2D_REFERENCE "Build the Box2D reference worlds (tests and benchmarks only)" ON)
 option(IR2L_CUDA "Build the CUDA backend" OFF)
+option(IR2L_PYTHON "Build the Python module ir2l._core (python/, needs nanobind: scripts/setup.sh)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -47,6 +48,9 @@ endif()
 add_subdirectory(io)
 add_subdirectory(rl)
 add_subdirectory(apps)
+if(IR2L_PYTHON)
+  add_subdirectory(python)  # the Python package ir2l (python/README.md)
+endif()
 
 # ---- CUDA backend (docs/CUDA.md): only with IR2L_CUDA=ON; the CPU build never looks for CUDA ------
 if(IR2L_CUDA)
