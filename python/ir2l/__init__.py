@@ -12,14 +12,25 @@ from __future__ import annotations
 import gymnasium as _gym
 
 from . import _core
-from .env import Env
-from .safe import SafeStepWrapper
-from .vector import OBS_DIM, VectorEnv, action_space, observation_space
 
 __version__ = "0.1.0"
 
 TASKS = ("goal", "buttons", "push")
 ENV_IDS = {"goal": "ir2l/Goal-v0", "buttons": "ir2l/Buttons-v0", "push": "ir2l/Push-v0"}
+
+try:  # the Gymnasium classes need Gymnasium >= 1.1 (ir2l.omnisafe_env does not)
+    from gymnasium.vector import AutoresetMode as _AutoresetMode  # noqa: F401
+
+    _GYMNASIUM_1 = True
+except ImportError:
+    _GYMNASIUM_1 = False
+
+if _GYMNASIUM_1:
+    from .env import Env
+    from .safe import SafeStepWrapper
+    from .vector import OBS_DIM, VectorEnv, action_space, observation_space
+else:
+    OBS_DIM = _core.OBS_DIM
 
 
 def observation_layout() -> list[tuple[str, int, int]]:
@@ -40,7 +51,8 @@ def _register() -> None:
         )
 
 
-_register()
+if _GYMNASIUM_1:
+    _register()
 
 __all__ = ["Env", "VectorEnv", "SafeStepWrapper", "OBS_DIM", "TASKS", "ENV_IDS", "observation_space",
            "action_space", "observation_layout"]
