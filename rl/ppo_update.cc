@@ -174,6 +174,7 @@ UpdateStats PpoUpdater::update(const PpoHyper& hp, ActorCritic& net, AdamState& 
       check_finite(mb_loss.value, "the value loss");
       check_finite(mb_loss.total, "the total loss");
       kernels::ppo_add_entropy_grad(pc, net.actor.dextra(), A);
+      if (on_gradient) on_gradient(net);
       const kernels::Buffer grads[] = {{net.actor.grads.data(), net.actor.grads.size()},
                                        {net.critic.grads.data(), net.critic.grads.size()}};
       const float gnorm = (plain_ ? kernels::clip_grad_norm_plain : kernels::clip_grad_norm)(

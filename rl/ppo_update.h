@@ -6,6 +6,7 @@
 // gradient norm or a parameter throws DivergenceError before anything is kept.
 #pragma once
 
+#include <functional>
 #include <stdexcept>
 
 #include "kernels/tower.h"
@@ -31,6 +32,9 @@ class PpoUpdater {
   // plain: every kernel's plain twin (TrainConfig::implementation = "plain")
   explicit PpoUpdater(bool plain = false) : plain_(plain) {}
   UpdateStats update(const PpoHyper& hp, ActorCritic& net, AdamState& adam, RolloutBuffer& buf, std::uint64_t seed);
+  // optional: sees each minibatch's assembled gradient (net's grads, log-std included) before the
+  // norm clip and the Adam step (the finite-difference test reads it)
+  std::function<void(const ActorCritic& net)> on_gradient;
 
  private:
   void ensure(int chunk, int D, int A);
