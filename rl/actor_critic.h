@@ -38,6 +38,10 @@ class ActorCritic {
 
   bool all_finite() const;
 
+  // the arithmetic of both towers' products (kernels/bf16.h); parameters stay FP32
+  void set_precision(kernels::Precision p) { actor.precision = critic.precision = p; }
+  kernels::Precision precision() const { return actor.precision; }
+
   kernels::Mlp actor, critic;
 
  private:

@@ -5,6 +5,7 @@
 #include <iterator>
 
 #include "common/atomic_file.h"
+#include "rl/train_config.h"
 
 namespace ir2l::rl {
 namespace {
@@ -209,6 +210,15 @@ void load_checkpoint(const std::string& path, Agent& agent, RunState& state) {
   read_rms(r, a.obs_rms, sim::kObsDim, path);
   read_rms(r, a.ret_rms, 1, path);
   if (!r.at_end()) throw CheckpointError(path + ": trailing data after the payload");
+  // the towers compute in the precision they were trained in (the stored config's `precision`)
+  kernels::Precision p = kernels::Precision::kFp32;
+  try {
+    p = stored_precision(s.config_text, path + " (stored config)");
+  } catch (const ConfigError& e) {
+    throw CheckpointError(e.what());
+  }
+  for (auto* net : {&a.policy, &a.instinct})
+    if (*net) (*net)->set_precision(p);
   agent = std::move(a);
   state = std::move(s);
 }

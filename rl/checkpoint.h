@@ -3,7 +3,8 @@
 // The payload holds the resolved config text, the counters, both networks (shape + params), the
 // Adam moments and step, and the observation / return statistics (little-endian, as written).
 // Loading refuses a wrong magic, another version, a truncated file or a checksum mismatch with
-// CheckpointError("<file>: <what>").
+// CheckpointError("<file>: <what>"). The loaded towers get the precision of the stored config
+// (`precision`, "fp32" when absent): a checkpoint records the precision it was trained in.
 #pragma once
 
 #include <stdexcept>

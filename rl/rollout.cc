@@ -63,7 +63,8 @@ void act(const ActorCritic& net, const float* mean, int N, bool deterministic, s
 
 RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task, Agent& agent, int update,
                              RolloutBuffer& buf, RolloutObserver* observer) {
-  const int N = cfg.worlds, T = cfg.steps_per_update;
+  const RolloutShape shape = rollout_shape(cfg, task.num_steps);
+  const int N = shape.worlds, T = shape.steps;
   const bool train_instinct = cfg.trains_instinct();
   const bool with_instinct = agent.instinct.has_value();
   ActorCritic& policy = *agent.policy;

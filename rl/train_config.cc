@@ -136,6 +136,12 @@ std::vector<ConfigKey> config_keys(TrainConfig& c) {
       choice("implementation", &c.implementation, {"fast", "plain"},
              "fast: the SIMD kernels and the fast env step; plain: their plain twins (Eigen / scalar), for "
              "benchmarks and checks (same results within float tolerance, several times slower)"),
+      choice("precision", &c.precision, {"fp32", "bf16"},
+             "the towers' GEMMs: fp32, or bf16 (inputs rounded to BF16, FP32 accumulation; on AMX / "
+             "AVX512-BF16 where the CPU has them, the same bits emulated elsewhere; kernels/README.md)"),
+      choice("rollout_layout", &c.rollout_layout, {"paper", "wide"},
+             "paper: `worlds` workers x steps_per_update steps; wide: worlds x steps_per_update / episode "
+             "length workers x one episode (same samples per update, wider tower batches, docs/TRAINING.md)"),
       key("hazard_penalty", &c.hazard_penalty, 0, kBig,
           "H_t in r* = r~ - H_t h (SPEC §6: 0 Phase 1, 1 Buttons, 10 Push)"),
       choice("policy_checkpoint", &c.policy_checkpoint, {},
@@ -269,6 +275,36 @@ void validate(TrainConfig& c) {
   if (samples > (1LL << 31) - 1) throw ConfigError("keys 'worlds' x 'steps_per_update': more than 2^31 samples");
   const std::string task_error = sim::validate(resolve_task_params(c));
   if (!task_error.empty()) throw ConfigError("task: " + task_error);
+  if (c.wide_rollout()) {
+    const int ep = resolve_task_params(c).num_steps;
+    if (c.steps_per_update % ep != 0)
+      throw ConfigError("key 'rollout_layout': wide needs steps_per_update (" + std::to_string(c.steps_per_update) +
+                        ") to be a multiple of the episode length (" + std::to_string(ep) + ")");
+  }
+}
+
+kernels::Precision tower_precision(const TrainConfig& c) {
+  kernels::Precision p = kernels::Precision::kFp32;
+  if (!kernels::parse_precision(c.precision, &p)) throw ConfigError("key 'precision': unknown '" + c.precision + "'");
+  return p;
+}
+
+kernels::Precision stored_precision(const std::string& config_text, const std::string& source) {
+  toml::table t;
+  try {
+    t = toml::parse(config_text, source);
+  } catch (const toml::parse_error& e) {
+    throw ConfigError(source + ": " + std::string(e.description()));
+  }
+  const std::string name = t["precision"].value_or(std::string("fp32"));
+  kernels::Precision p = kernels::Precision::kFp32;
+  if (!kernels::parse_precision(name, &p)) throw ConfigError(source + ": unknown precision '" + name + "'");
+  return p;
+}
+
+RolloutShape rollout_shape(const TrainConfig& c, int episode_steps) {
+  if (!c.wide_rollout()) return {c.worlds, c.steps_per_update};
+  return {c.worlds * (c.steps_per_update / episode_steps), episode_steps};
 }
 
 std::string to_toml(TrainConfig& c) {

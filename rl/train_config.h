@@ -11,6 +11,7 @@
 #include <variant>
 #include <vector>
 
+#include "kernels/bf16.h"
 #include "rl/rewards.h"
 #include "sim/task_params.h"
 
@@ -81,6 +82,14 @@ struct TrainConfig {
   int rollout_threads = 0;
   std::string implementation = "fast";  // "plain": the kernels' and the env step's plain twins
   bool plain() const { return implementation == "plain"; }
+  // the towers' arithmetic: "fp32", or "bf16" (BF16 GEMM inputs, FP32 accumulation, kernels/bf16.h)
+  std::string precision = "fp32";
+  // how one update's worlds x steps_per_update samples are collected: "paper" = `worlds` workers
+  // stepping steps_per_update steps (episodes back to back); "wide" = worlds x (steps_per_update /
+  // episode length) workers for one episode each (the same number of independent episodes, towers on
+  // wider batches; the running statistics see the steps in another order: docs/TRAINING.md)
+  std::string rollout_layout = "paper";
+  bool wide_rollout() const { return rollout_layout == "wide"; }
   float hazard_penalty = 0.0f;      // H_t of r* = r~ − H_t·h
   std::string policy_checkpoint;    // instinct phase: the frozen policy; policy phase: initial weights
   std::string instinct_checkpoint;  // policy phase: the frozen instinct (IR²L transfer)
@@ -122,5 +131,16 @@ std::string describe_keys();
 
 // the task this config trains on (task or task_preset, with fixed_buttons, hazards_num, episode_steps)
 sim::TaskParams resolve_task_params(const TrainConfig& c);
+
+// the towers' precision of a config (key `precision`)
+kernels::Precision tower_precision(const TrainConfig& c);
+// the precision a stored config (a checkpoint's) was trained in; "fp32" where the key is absent
+kernels::Precision stored_precision(const std::string& config_text, const std::string& source);
+
+// one update's rollout: N workers x T steps (worlds x steps_per_update, or the wide layout)
+struct RolloutShape {
+  int worlds = 0, steps = 0;
+};
+RolloutShape rollout_shape(const TrainConfig& c, int episode_steps);
 
 }  // namespace ir2l::rl

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <sstream>
 #include <nlohmann/json.hpp>
 
 #include "common/atomic_file.h"
@@ -57,9 +58,21 @@ void check_resume_config(const TrainConfig& cfg, const std::string& stored, cons
   TrainConfig a;
   apply_toml(a, stored, file);
   a.updates = cfg.updates;
+  a.threads = cfg.threads;  // thread counts do not change what a run computes
+  a.rollout_threads = cfg.rollout_threads;
   TrainConfig b = cfg;
-  if (to_toml(a) != to_toml(b))
-    throw ConfigError(file + ": the checkpoint's config differs from this one (resume needs the same config)");
+  const std::string sa = to_toml(a), sb = to_toml(b);
+  if (sa == sb) return;
+  // name the first key that differs
+  std::istringstream la(sa), lb(sb);
+  std::string x, y;
+  while (std::getline(la, x) && std::getline(lb, y))
+    if (x != y) {
+      const std::string key = x.substr(0, x.find(" ="));
+      throw ConfigError(file + ": the checkpoint's config differs from this one at '" + x + "' (this one: '" + y +
+                        "'); resume needs the same config (key '" + key + "')");
+    }
+  throw ConfigError(file + ": the checkpoint's config differs from this one (resume needs the same config)");
 }
 
 struct UpdateRecord {
@@ -89,12 +102,22 @@ UpdateRecord run_update(const TrainConfig& cfg, const sim::TaskParams& task, Age
   return r;
 }
 
+// a frozen or initial network must have been trained in the precision this run computes in
+void require_precision(const ActorCritic& net, kernels::Precision want, const std::string& file) {
+  if (net.precision() != want)
+    throw ConfigError(std::string("key 'precision': ") + kernels::precision_name(want) + ", but " + file +
+                      " was trained in " + kernels::precision_name(net.precision()) +
+                      " (train every stage in one precision)");
+}
+
 }  // namespace
 
 Agent build_agent(const TrainConfig& cfg) {
+  const kernels::Precision precision = tower_precision(cfg);
   Agent a;
   if (!cfg.policy_checkpoint.empty()) {
     Agent src = load_agent(cfg.policy_checkpoint);
+    require_precision(*src.policy, precision, cfg.policy_checkpoint);
     const TowerShape s = src.policy->shape();
     if (s.input != sim::kObsDim || s.output != kActionDim)
       throw CheckpointError(cfg.policy_checkpoint + ": policy network " + shape_text(s) + " is not a task policy");
@@ -105,15 +128,18 @@ Agent build_agent(const TrainConfig& cfg) {
   } else {
     a.policy.emplace(shape_of(cfg, sim::kObsDim, kActionDim), cfg.network.policy_sigma0);
     a.policy->init(derive_seed(cfg.seed, SeedPurpose::init, 0), 0);
+    a.policy->set_precision(precision);
   }
   if (cfg.trains_instinct()) {
     a.instinct.emplace(shape_of(cfg, sim::kObsDim + kActionDim, kInstinctOutDim), cfg.network.instinct_sigma0);
     a.instinct->init(derive_seed(cfg.seed, SeedPurpose::init, 0), 1);
+    a.instinct->set_precision(precision);
     kernels::Mlp& actor = a.instinct->actor;
     actor.b(actor.num_layers() - 1)[kInstinctOutDim - 1] += cfg.network.instinct_modulation_bias;
   } else if (!cfg.instinct_checkpoint.empty()) {
     Agent src = load_agent(cfg.instinct_checkpoint);
     if (!src.instinct) throw CheckpointError(cfg.instinct_checkpoint + ": holds no instinct network");
+    require_precision(*src.instinct, precision, cfg.instinct_checkpoint);
     const TowerShape s = src.instinct->shape();
     if (s.input != sim::kObsDim + kActionDim || s.output != kInstinctOutDim)
       throw CheckpointError(cfg.instinct_checkpoint + ": instinct network " + shape_text(s) +
@@ -175,11 +201,15 @@ TrainResult train(TrainConfig cfg, const TrainOptions& opt) {
   omp_set_num_threads(cfg.threads);
   if (!opt.resume) {
     write_text((dir / "config.toml").string(), state.config_text);
-    nlohmann::json run = {{"git_revision", opt.git_revision},
-                          {"threads", cfg.threads},
-                          {"phase", cfg.phase},
-                          {"task", sim::task_name(task.task)},
-                          {"checkpoint_version", kCheckpointVersion}};
+    nlohmann::json run = {
+        {"git_revision", opt.git_revision},
+        {"threads", cfg.threads},
+        {"phase", cfg.phase},
+        {"precision", cfg.precision},
+        {"bf16_path", cfg.precision == "bf16" ? kernels::bf16_path_name(kernels::bf16_active_path()) : "none"},
+        {"rollout_layout", cfg.rollout_layout},
+        {"task", sim::task_name(task.task)},
+        {"checkpoint_version", kCheckpointVersion}};
     write_text((dir / "run.json").string(), run.dump(2) + "\n");
   }
   ProgressLog log((dir / "progress.csv").string(), opt.resume ? state.counters.update : -1);
