@@ -4,6 +4,8 @@
 # GPU parity tests, run the GPU bench; logs and JSON into "${OUT:-gpu-results}/" (7 files). Within
 # 8 minutes on an H100 (every step has a time limit). Fails early and loudly when nvidia-smi, nvcc,
 # cmake or g++ is missing or the build fails; a failing parity test is recorded and the bench still runs.
+# A skipped parity test fails the check too (on a GPU machine it means the device did not answer), as
+# does a test binary that ran no test: "passed" means every GPU test ran and passed.
 #
 # Libraries: the configure step needs scripts/setup.sh's headers (Eigen, toml++, nlohmann-json,
 # CLI11, GoogleTest, HDF5; Box2D and Google Benchmark are switched off). A machine without them
@@ -77,8 +79,21 @@ status=0
 timeout $(( $(left) - 90 )) "$b/tests/cuda/ir2l_cuda_tests" --gtest_output="json:$out/gpu-tests.json" \
   > "$out/tests.log" 2>&1
 rc=$?
+# On a GPU machine a skipped GPU test is a failure (IR2L_REQUIRE_GPU skips where no device answers),
+# and so is a run of no test at all: read GoogleTest's summary lines (1.12 has no
+# --gtest_fail_if_no_test_selected).
+ran=$(sed -nE 's/^\[==========\] ([0-9]+) tests? from .* ran\..*/\1/p' "$out/tests.log" | tail -1)
+passed=$(sed -nE 's/^\[  PASSED  \] ([0-9]+) tests?\..*/\1/p' "$out/tests.log" | tail -1)
+skipped=$(sed -nE 's/^\[  SKIPPED \] ([0-9]+) tests?, listed below:.*/\1/p' "$out/tests.log" | tail -1)
+ran=${ran:-0} passed=${passed:-0} skipped=${skipped:-0}
 if [ $rc -ne 0 ]; then status=1; note "parity tests FAILED (rc $rc): $(grep -c '^\[  FAILED  \]' "$out/tests.log") lines of failures, see tests.log"
-else note "parity tests passed: $(grep -E '^\[  PASSED  \]|SKIPPED' "$out/tests.log" | head -2 | tr '\n' ' ')"; fi
+elif [ "$ran" -eq 0 ]; then status=1; note "parity tests FAILED: no test ran (see tests.log)"
+elif [ "$skipped" -gt 0 ]; then
+  status=1
+  note "parity tests FAILED: $skipped of $ran skipped on this GPU machine (a skip here is a failure):"
+  grep -E '^\[  SKIPPED \] [A-Za-z_][^ ]*$' "$out/tests.log" | head -20 | tee -a "$summary"
+  grep -m1 -E 'no CUDA device' "$out/tests.log" | tee -a "$summary"
+else note "parity tests passed: $passed of $ran, none skipped"; fi
 grep -E '^\[ gpu twin \]' "$out/tests.log" >> "$summary"
 
 # ---- bench ----------------------------------------------------------------------------------------
