@@ -13,7 +13,7 @@ cd "$(dirname "$0")/.."
 
 packages=(
   # toolchain
-  g++ cmake make pkg-config git ca-certificates clang-format
+  g++ cmake make pkg-config git ca-certificates clang-format ccache
   # libraries
   libeigen3-dev libbox2d-dev libhdf5-dev hdf5-tools libcli11-dev nlohmann-json3-dev
   libtomlplusplus-dev libgtest-dev libgmock-dev googletest libbenchmark-dev libomp-dev
