@@ -14,7 +14,7 @@ endif()
 find_package(nanobind CONFIG REQUIRED)
 
 set(IR2L_PY_PACKAGE ${CMAKE_CURRENT_BINARY_DIR}/ir2l)
-nanobind_add_module(_core NB_STATIC src/ir2l_module.cc)
+nanobind_add_module(_core NB_STATIC NOSTRIP src/ir2l_module.cc)
 target_link_libraries(_core PRIVATE ir2l_sim)
 # the project's warning flags (-Wshadow -Wconversion -Werror, from ir2l_sim) are for our code, not
 # for nanobind's and Python's headers

@@ -47,7 +47,8 @@ Autoreset parse_autoreset(const std::string& s) {
 // a fresh numpy array of `n` elements of T that owns its memory
 template <class T>
 struct Fresh {
-  explicit Fresh(size_t n) : data(new T[n > 0 ? n : 1]()) {}
+  // zeroed: the memory starts as zeros (else uninitialised: the caller writes every element)
+  explicit Fresh(size_t n, bool zeroed = false) : data(zeroed ? new T[n > 0 ? n : 1]() : new T[n > 0 ? n : 1]) {}
   ~Fresh() { delete[] data; }
   Fresh(const Fresh&) = delete;
   Fresh& operator=(const Fresh&) = delete;
@@ -213,7 +214,7 @@ class Core {
         }
         if (autoreset_ == Autoreset::same_step) {
           if (any_done) {
-            final_obs = std::make_unique<Fresh<float>>(n * kD);
+            final_obs = std::make_unique<Fresh<float>>(n * kD, true);
             for (size_t w = 0; w < n; ++w)
               if (done_[w]) column(term_fm_.data(), w, final_obs->data + w * kD);
           }
@@ -283,7 +284,8 @@ class Core {
     const auto s = static_cast<size_t>(stride_);
     for (int f = 0; f < kD; ++f) row[f] = fm[static_cast<size_t>(f) * s + w];
   }
-  // (92, stride) feature-major -> (N, 92) world-major, in tiles of 16 worlds
+  // (92, stride) feature-major -> (N, 92) world-major, in tiles of 16 worlds: each tile is
+  // gathered in L1 (one cache line per feature row) and written out as one contiguous block
   void to_world_major(const float* fm, float* out) const {
     const int n = n_;
     const auto s = static_cast<size_t>(stride_);
@@ -291,11 +293,14 @@ class Core {
     const int threads = options_.num_threads > 0 ? options_.num_threads : omp_get_max_threads();
 #pragma omp parallel for schedule(static) num_threads(threads) if (n >= 1024)
     for (int t = 0; t < tiles; ++t) {
-      const int w0 = t * 16, w1 = std::min(n, w0 + 16);
+      const auto w0 = static_cast<size_t>(t) * 16;
+      const size_t count = std::min<size_t>(16, static_cast<size_t>(n) - w0);
+      alignas(64) float tile[16 * kD];
       for (int f = 0; f < kD; ++f) {
-        const float* src = fm + static_cast<size_t>(f) * s;
-        for (int w = w0; w < w1; ++w) out[static_cast<size_t>(w) * kD + static_cast<size_t>(f)] = src[w];
+        const float* src = fm + static_cast<size_t>(f) * s + w0;
+        for (size_t i = 0; i < 16; ++i) tile[i * kD + static_cast<size_t>(f)] = src[i];  // padding lanes exist
       }
+      std::memcpy(out + w0 * kD, tile, count * kD * sizeof(float));
     }
   }
 
