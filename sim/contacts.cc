@@ -1,10 +1,14 @@
-// 2-D contacts of the Point robot, the box and the buttons (MODEL.md §3.4). See contacts.h; the model,
-// the narrow phase and the solvers are in contacts_impl.h (shared with the CUDA backend).
+// 2-D contacts of the Point robot, the box and the buttons (MODEL.md §3.4). See contacts.h; the
+// bodies, shared with the CUDA backend, are in narrow_phase.h (contact points, broad phase),
+// contact_solver.h (resolve_contacts) and box_floor_friction.h (step_box); this file is their
+// one CPU translation unit.
 #include "sim/contacts.h"
 
 #include <cmath>
 
-#include "sim/contacts_impl.h"
+#include "sim/box_floor_friction.h"
+#include "sim/contact_solver.h"
+#include "sim/narrow_phase.h"
 
 namespace ir2l::sim {
 

@@ -1,7 +1,7 @@
 // The simulator's model and state as the GPU sees them: TaskParams without std::vector
 // (DeviceTaskParams: the placement lists as fixed arrays), WorldState as raw device pointers
 // (DeviceWorldState), and SimOps<DeviceTaskParams>, which points the shared rules
-// (sim/task_rules_impl.h, sim/layout_impl.h, sim/contacts_impl.h) at their device copies and records
+// (sim/task_rules_impl.h, sim/layout_impl.h, the contact headers) at their device copies and records
 // a failed layout in a device flag instead of throwing. Only the CUDA translation units include this.
 #pragma once
 
@@ -9,8 +9,10 @@
 #include <cstdint>
 
 #include "common/hd.h"
-#include "sim/contacts_impl.h"
+#include "sim/box_floor_friction.h"
+#include "sim/contact_solver.h"
 #include "sim/layout_impl.h"
+#include "sim/narrow_phase.h"
 #include "sim/sim_ops.h"
 #include "sim/task_params.h"
 #include "sim/world_state.h"
