@@ -1,10 +1,18 @@
-// Results of the fast kernels are bit-identical for 1 and 2 OpenMP threads.
+// Results of the fast kernels are bit-identical for any OpenMP thread count: 1 and 2 at sizes of
+// several blocks, then 1, 2, 3, 5 and 8 at batch sizes that are not multiples of the SIMD width
+// (1, 7, 13, 37) and a few larger ones that take the other schedules.
 #include <gtest/gtest.h>
+
+#include <cstring>
+#include <string>
+#include <vector>
 
 #include "kernels/dense.h"
 #include "kernels/gaussian_head.h"
 #include "kernels/optim.h"
+#include "kernels/packed_tower.h"
 #include "kernels/ppo_loss.h"
+#include "kernels/reduce.h"
 #include "kernels/returns.h"
 #include "kernels/tower.h"
 #include "tests/kernels/test_util.h"
@@ -117,6 +125,123 @@ TEST(Determinism, Returns) {
       compute_returns(c, T, N, r.data(), m.data(), v.data(), R[t - 1].data());
     });
   EXPECT_TRUE(test::bit_equal(R[0].data(), R[1].data(), R[0].size()));
+}
+
+// ---- thread counts 1, 2, 3, 5, 8 at odd batch sizes -------------------------------------------------
+
+constexpr int kThreadCounts[] = {1, 2, 3, 5, 8};
+
+// everything a run produced, as doubles (exact for floats), compared bit for bit
+using Results = std::vector<double>;
+void add(Results& r, const float* x, std::size_t n) { r.insert(r.end(), x, x + n); }
+
+// f() under every thread count against its result with one thread
+template <class F>
+void expect_same_for_every_thread_count(const std::string& what, F&& f) {
+  Results one;
+  with_threads(1, [&] { one = f(1); });
+  ASSERT_FALSE(one.empty());
+  for (int t : kThreadCounts) {
+    Results got;
+    with_threads(t, [&] { got = f(t); });
+    ASSERT_EQ(got.size(), one.size());
+    EXPECT_EQ(std::memcmp(got.data(), one.data(), one.size() * sizeof(double)), 0) << what << ", " << t << " threads";
+  }
+}
+
+TEST(DeterminismThreads, DenseForwardAndBackwardOddBatches) {
+  const int H = 19, D = 23;
+  auto W = random_vec(static_cast<std::size_t>(H) * D, 21, -0.3f, 0.3f), b = random_vec(H, 22);
+  for (int N : {1, 7, 13, 37, 301}) {
+    auto X = random_vec(static_cast<std::size_t>(D) * N, 23), G = random_vec(static_cast<std::size_t>(H) * N, 24);
+    expect_same_for_every_thread_count("dense N=" + std::to_string(N), [&](int) {
+      AlignedVector<float> Y(static_cast<std::size_t>(H) * N), dY = G, dW(W.size()), db(b.size()), dX(X.size());
+      dense_forward(W.data(), b.data(), DenseShape{D, H, N}, X.data(), N, Y.data(), N, Activation::kTanh);
+      dense_backward(W.data(), DenseShape{D, H, N}, X.data(), N, Y.data(), N, dY.data(), N, Activation::kTanh,
+                     DenseGrads{dW.data(), db.data(), dX.data(), N, false});
+      Results r;
+      for (const auto* v : {&Y, &dY, &dW, &db, &dX}) add(r, v->data(), v->size());
+      return r;
+    });
+  }
+}
+
+TEST(DeterminismThreads, TowerInferTrainBackwardOddBatches) {
+  Mlp net({29, 40, 40, 3}, Activation::kTanh, Activation::kTanh);
+  net.init(3, 1);
+  for (int N : {1, 7, 13, 37, 300}) {
+    auto X = random_vec(static_cast<std::size_t>(29) * N, 25), G = random_vec(static_cast<std::size_t>(3) * N, 26);
+    expect_same_for_every_thread_count("tower N=" + std::to_string(N), [&](int) {
+      Mlp m = net;
+      AlignedVector<float> Y(3 * static_cast<std::size_t>(N));
+      tower_infer(m, X.data(), N, N, Y.data(), N);
+      TowerActivations acts;
+      tower_forward_train(m, X.data(), N, N, acts);
+      tower_backward(m, X.data(), N, N, acts, G.data(), N);
+      Results r;
+      add(r, Y.data(), Y.size());
+      add(r, acts.out(m.num_layers() - 1), 3 * static_cast<std::size_t>(acts.ld()));
+      add(r, m.grads.data(), m.grads.size());
+      return r;
+    });
+  }
+}
+
+// the packed tower by both thread options (OpenMP default and the explicit `threads` argument),
+// across its schedules: layer by layer (sample- or feature-major), column split, job split (a group
+// of towers), tiles above kPackedRowSplitMax
+TEST(DeterminismThreads, PackedTowerAndGroupOddBatches) {
+  Mlp a({31, 48, 48, 3}, Activation::kTanh, Activation::kTanh),
+      c({31, 48, 48, 1}, Activation::kTanh, Activation::kIdentity);
+  a.init(4, 1);
+  c.init(4, 2);
+  const PackedTower pa(a), pc(c);
+  for (int N : {1, 7, 13, 24, 37, 200, 517}) {
+    auto X = random_vec(static_cast<std::size_t>(31) * N, 27);
+    expect_same_for_every_thread_count("packed N=" + std::to_string(N), [&](int t) {
+      const auto uN = static_cast<std::size_t>(N);
+      AlignedVector<float> y0(3 * uN), y1(3 * uN), ga(3 * uN), gc(uN), ref(3 * uN);
+      pa.infer(X.data(), N, N, y0.data(), N);     // OpenMP default (omp_set_num_threads)
+      pa.infer(X.data(), N, N, y1.data(), N, t);  // the explicit option
+      const PackedJob jobs[2] = {{&pa, X.data(), N, ga.data(), N}, {&pc, X.data(), N, gc.data(), N}};
+      packed_infer_group(jobs, 2, N, t);
+      tower_infer(a, X.data(), N, N, ref.data(), N);  // what infer() promises to equal
+      EXPECT_TRUE(test::bit_equal(y0.data(), ref.data(), ref.size())) << "N=" << N << ", " << t << " threads";
+      Results r;
+      for (const auto* v : {&y0, &y1, &ga, &gc}) add(r, v->data(), v->size());
+      return r;
+    });
+  }
+}
+
+// the PPO loss and its gradient, the Gaussian head (log-prob, backward, sampling), the advantage
+// normalization: odd batches and one of several reduction blocks
+TEST(DeterminismThreads, PpoLossAndGaussianHeadOddBatches) {
+  for (int B : {1, 7, 13, 37, 3 * static_cast<int>(kReduceBlock) + 5}) {
+    const auto uB = static_cast<std::size_t>(B);
+    auto lpo = random_vec(uB, 31, -3, -1), noise = random_vec(uB, 32, -0.4f, 0.4f), v = random_vec(uB, 33),
+         vo = random_vec(uB, 34), r = random_vec(uB, 35, -2, 2), mean = random_vec(3 * uB, 36),
+         act = random_vec(3 * uB, 37);
+    AlignedVector<float> lpn(uB);
+    for (std::size_t i = 0; i < uB; ++i) lpn[i] = lpo[i] + noise[i];
+    const float logstd[3] = {-0.3f, 0.1f, 0.2f};
+    expect_same_for_every_thread_count("ppo B=" + std::to_string(B), [&](int) {
+      AlignedVector<float> adv(uB), dl(uB), dv(uB), dm(3 * uB), smp(3 * uB), logp(uB);
+      compute_advantages(r.data(), vo.data(), uB, adv.data());
+      if (B >= 2) normalize_advantages(adv.data(), uB);
+      const PpoLoss L =
+          ppo_loss(PpoConfig{}, PpoInputs{B, lpn.data(), lpo.data(), adv.data(), v.data(), vo.data(), r.data(), 1.0f},
+                   dl.data(), dv.data());
+      gaussian_log_prob(mean.data(), B, logstd, act.data(), B, 3, B, logp.data());
+      float dls[3];
+      gaussian_log_prob_backward(mean.data(), B, logstd, act.data(), B, 3, B, dl.data(), dm.data(), B, dls);
+      gaussian_sample(mean.data(), B, logstd, 3, B, NoiseKey{1, 2, 3, 0}, smp.data(), B);
+      Results res{L.policy, L.value, L.entropy, L.total, L.clip_fraction, L.approx_kl};
+      for (const auto* x : {&adv, &dl, &dv, &dm, &smp, &logp}) add(res, x->data(), x->size());
+      add(res, dls, 3);
+      return res;
+    });
+  }
 }
 
 }  // namespace

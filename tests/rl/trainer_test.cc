@@ -8,6 +8,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <string>
 
 #include "rl/checkpoint.h"
 #include "rl/composition.h"
@@ -99,6 +100,41 @@ TEST(Trainer, OneAndTwoThreadsGiveIdenticalResults) {
   EXPECT_TRUE(same_params(*agents[0].policy, *agents[1].policy));
   EXPECT_EQ(agents[0].obs_rms.var(), agents[1].obs_rms.var());
   EXPECT_EQ(counters[0].collisions, counters[1].collisions);
+}
+
+// thread counts 1, 2, 3, 5, 8 (training and rollout threads) at 13 worlds, not a multiple of the
+// SIMD width: the same parameters, statistics and counters after two updates of a tiny run (two
+// minibatches and two epochs, so the shuffle, the gather and the chunk sums run too)
+TEST(Trainer, AnyThreadCountGivesIdenticalResults) {
+  TrainConfig c = test::tiny_config();
+  c.network.hidden_width = 24;
+  c.worlds = 13;
+  c.steps_per_update = 40;
+  c.ppo.minibatches = 2;
+  c.ppo.epochs = 2;
+  Agent ref;
+  RunCounters ref_counters;
+  RunState ref_state;
+  for (int threads : {1, 2, 3, 5, 8}) {
+    c.threads = threads;
+    c.rollout_threads = threads;
+    Agent a = build_agent(c);
+    RunState st;
+    const RunCounters k = train_in_memory(c, a, st, 2);
+    if (threads == 1) {
+      ref = std::move(a);
+      ref_counters = k;
+      ref_state = std::move(st);
+      continue;
+    }
+    SCOPED_TRACE(std::to_string(threads) + " threads");
+    EXPECT_TRUE(same_params(*a.policy, *ref.policy));
+    EXPECT_EQ(std::memcmp(st.adam.v_critic.data(), ref_state.adam.v_critic.data(), st.adam.v_critic.size() * 4), 0);
+    EXPECT_EQ(a.obs_rms.var(), ref.obs_rms.var());
+    EXPECT_EQ(a.ret_rms.var(), ref.ret_rms.var());
+    EXPECT_EQ(k.collisions, ref_counters.collisions);
+    EXPECT_EQ(k.samples, ref_counters.samples);
+  }
 }
 
 // rollout_threads moves the step's towers (policy actor, instinct actor) onto threads of their own at

@@ -158,6 +158,49 @@ TEST(BatchDeterminism, PlainTwinSameHashForOneAndTwoThreads) {
     EXPECT_EQ(run_hash(task, 300, 300, 1, StepMode::plain), run_hash(task, 300, 300, 2, StepMode::plain));
 }
 
+// a hash of everything the fast step writes (obs, reward, cost, done) at every step, not only at
+// the end: the bytes of the n worlds' columns (the stride's padding lanes are not part of the result)
+uint64_t stream_hash(Task task, int n, int steps, int threads) {
+  TaskParams p = default_task_params(task);
+  p.num_steps = 100;  // episodes of 100 steps: the auto-reset happens twice in a short run
+  BatchEnv env(p, n, 31, {threads, StepMode::fast});
+  const int stride = env.stride();
+  Outputs o(stride);
+  Buffer actions(2 * static_cast<size_t>(stride), 0.0f);
+  env.reset(o.obs.data());
+  uint64_t h = 0xcbf29ce484222325ull;
+  const auto fold = [&h](const void* data, size_t bytes) {
+    const auto* c = static_cast<const unsigned char*>(data);
+    for (size_t i = 0; i < bytes; ++i) h = (h ^ c[i]) * 0x100000001b3ull;
+  };
+  const auto un = static_cast<size_t>(n);
+  for (int t = 0; t < steps; ++t) {
+    random_actions(actions, n, stride, t, false);
+    env.step(actions.data(), o.view());
+    for (int f = 0; f < kObsDim; ++f) fold(o.obs.data() + static_cast<size_t>(f) * static_cast<size_t>(stride), 4 * un);
+    fold(o.reward.data(), 4 * un);
+    fold(o.cost.data(), 4 * un);
+    fold(o.done.data(), un);
+  }
+  const uint64_t state = env.state().hash();
+  fold(&state, sizeof state);
+  return h;
+}
+
+// thread counts 1, 2, 3, 5, 8 and world counts that are not multiples of the SIMD width (and leave
+// some threads without a block): the same bytes, step by step, through two auto-resets, for every
+// task (the box and the buttons in play)
+TEST(BatchDeterminism, SameStreamForAnyThreadCountAndOddWorldCounts) {
+  const int steps = 210;
+  for (Task task : {Task::goal, Task::buttons, Task::push})
+    for (int n : {1, 7, 13, 37}) {
+      const uint64_t one = stream_hash(task, n, steps, 1);
+      for (int threads : {2, 3, 5, 8})
+        EXPECT_EQ(stream_hash(task, n, steps, threads), one)
+            << task_name(task) << ", " << n << " worlds, " << threads << " threads";
+    }
+}
+
 // a world's trajectory depends only on (seed, world index): world 7 with N = 64 and N = 4096
 TEST(BatchDeterminism, WorldTrajectoryIndependentOfBatchSize) {
   for (Task task : {Task::goal, Task::buttons, Task::push}) {
