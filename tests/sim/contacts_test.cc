@@ -10,6 +10,10 @@
 #include <cstring>
 #include <random>
 
+#include "sim/robot_dynamics.h"
+#include "sim/task_params.h"
+#include "sim/task_rules.h"
+
 namespace ir2l::sim {
 namespace {
 
@@ -18,51 +22,47 @@ constexpr int kSubsteps = 10;
 constexpr float kG = 9.81f;
 constexpr float kButtonR = 0.1f;
 
-// The exact MuJoCo substep of the free robot (MODEL.md §3.2): implicit joint damping, no contacts.
-void robot_substep(const RobotModel& rm, RobotBody& r, float u0, float u1) {
-  const double h = static_cast<double>(kH);
-  const double m = static_cast<double>(rm.mass_kg);
-  const double mc = m * static_cast<double>(rm.com_offset_m);
-  const double io = static_cast<double>(rm.yaw_inertia_origin_kgm2);
-  const double bs = static_cast<double>(rm.slide_damping_ns_per_m);
-  const double bh = static_cast<double>(rm.hinge_damping_nms_per_rad);
-  const double th = static_cast<double>(r.yaw), s = std::sin(th), co = std::cos(th);
-  const double vx = static_cast<double>(r.vx), vy = static_cast<double>(r.vy), w = static_cast<double>(r.wz);
-  const double flim = static_cast<double>(rm.thrust_force_limit);
-  const double tlim = static_cast<double>(rm.turn_force_limit);
-  const double force = static_cast<double>(rm.thrust_gear) * std::clamp(static_cast<double>(u0), -flim, flim);
-  const double tau = static_cast<double>(rm.turn_gear) *
-                     std::clamp(static_cast<double>(u1) - static_cast<double>(rm.turn_kv) * w, -tlim, tlim);
-  const double f0 = force * co - bs * vx + mc * w * w * co;
-  const double f1 = force * s - bs * vy + mc * w * w * s;
-  const double f2 = tau - bh * w;
-  const double d = m + h * bs;
-  const double alpha = (f2 + (mc / d) * (s * f0 - co * f1)) / (io + h * bh - mc * mc / d);
-  const double a0 = (f0 + mc * s * alpha) / d, a1 = (f1 - mc * co * alpha) / d;
-  r.vx = static_cast<float>(vx + h * a0);
-  r.vy = static_cast<float>(vy + h * a1);
-  r.wz = static_cast<float>(w + h * alpha);
-  r.x += kH * r.vx;
-  r.y += kH * r.vy;
-  r.yaw += kH * r.wz;
-}
-
+// The production substep, in the batch step's order (sim/task_rules.h step_physics): the free robot
+// by sim/robot_dynamics.h's robot_substep on the double state sim::World keeps, then the contact
+// pass contact_substep (the moving box's floor friction and integration, then the contacts when the
+// robot is near the box or a button or the box moves; its float corrections added to the double
+// state). The scene's buttons and models are those of the World below.
 struct World {
   RobotModel rm;
   BoxModel bm;
-  RobotBody robot{0, 0, 0, 0, 0, 0};
+  double x = 0, y = 0, yaw = 0, vx = 0, vy = 0, wz = 0;  // the robot
   BoxBody box{100, 100, 0, 0, 0, 0};
   Vec2 buttons[4];
   int num_buttons = 0;
   uint32_t touched = 0;  // OR over the last env step
   bool robot_box = false;
 
-  // one substep in the batch step's order: free robot, box friction + update, contacts
+  RobotBody robot() const {
+    return {static_cast<float>(x),  static_cast<float>(y),  static_cast<float>(yaw),
+            static_cast<float>(vx), static_cast<float>(vy), static_cast<float>(wz)};
+  }
+  void set_robot(const RobotBody& r) {
+    x = r.x;
+    y = r.y;
+    yaw = r.yaw;
+    vx = r.vx;
+    vy = r.vy;
+    wz = r.wz;
+  }
+  TaskParams params() const {
+    static const TaskParams base = default_task_params(Task::push);
+    TaskParams p = base;
+    p.robot_model = rm;
+    p.box_model = bm;
+    p.buttons_num = num_buttons;
+    p.buttons_size_m = kButtonR;
+    return p;
+  }
   void substep(float u0, float u1) {
-    robot_substep(rm, robot, u0, u1);
-    step_box(bm, kG, box, kH);
+    robot_substep(robot_system(rm, true), rm.substep_s, robot_control(rm, u0, u1), std::cos(yaw), std::sin(yaw), x, y,
+                  yaw, vx, vy, wz);
     ContactResult res;
-    resolve_contacts(rm, bm, robot, box, buttons, num_buttons, kButtonR, kH, &res);
+    contact_substep(params(), x, y, yaw, vx, vy, wz, box, buttons, &res);
     touched |= res.touched_buttons;
     robot_box = robot_box || res.robot_box;
   }
@@ -73,7 +73,7 @@ struct World {
   }
   float max_depth() const {
     ContactPoint pts[kMaxContacts];
-    const int n = collect_contacts(rm, bm, robot, box, buttons, num_buttons, kButtonR, pts, kMaxContacts);
+    const int n = collect_contacts(rm, bm, robot(), box, buttons, num_buttons, kButtonR, pts, kMaxContacts);
     float d = -1.0f;
     for (int i = 0; i < n; ++i) d = std::max(d, pts[i].depth);
     return d;
@@ -82,19 +82,23 @@ struct World {
 
 float hypotf2(float x, float y) { return std::sqrt(x * x + y * y); }
 
-// ---- the test's own integrator against MODEL.md §3.3's MuJoCo vectors ---------------------------------
+// ---- the production integrator against MODEL.md §3.3's MuJoCo vectors ---------------------------
 
 TEST(ContactsTestRobot, FreeSubstepMatchesMujocoVectors) {
   World w;
   for (int s = 0; s < 10; ++s) w.env_step(1.0f, 0.0f);
-  EXPECT_NEAR(w.robot.x, 0.051445f, 2e-5f);
-  EXPECT_NEAR(w.robot.vx, 0.479023f, 2e-5f);
+  // the vectors have 6 decimals (rounding 5e-7); measured deviations 1e-7 .. 5e-7
+  EXPECT_NEAR(w.robot().x, 0.051445f, 1e-6f);
+  EXPECT_NEAR(w.robot().vx, 0.479023f, 1e-6f);
+  std::printf("[ measured ] (1, 0), 10 steps: dx %.2e, dvx %.2e\n", w.robot().x - 0.051445, w.robot().vx - 0.479023);
   World t;
   t.env_step(0.03f, 0.97f);
-  EXPECT_NEAR(t.robot.x, 0.000393f, 2e-6f);
-  EXPECT_NEAR(t.robot.y, -0.000842f, 2e-6f);
-  EXPECT_NEAR(t.robot.yaw, 0.044727f, 2e-5f);
-  EXPECT_NEAR(t.robot.wz, 2.876125f, 1e-3f);
+  std::printf("[ measured ] (0.03, 0.97), 1 step: dx %.2e, dy %.2e, dyaw %.2e, dwz %.2e\n", t.robot().x - 0.000393,
+              t.robot().y + 0.000842, t.robot().yaw - 0.044727, t.robot().wz - 2.876125);
+  EXPECT_NEAR(t.robot().x, 0.000393f, 1e-6f);
+  EXPECT_NEAR(t.robot().y, -0.000842f, 1e-6f);
+  EXPECT_NEAR(t.robot().yaw, 0.044727f, 1e-6f);
+  EXPECT_NEAR(t.robot().wz, 2.876125f, 1e-6f);
 }
 
 // ---- box floor friction ---------------------------------------------------------------------------
@@ -181,19 +185,19 @@ TEST(ContactsTestButton, HeadOnStopsAtTheNose) {
   bool touched = false;
   for (int s = 0; s < 150; ++s) {
     w.env_step(1.0f, 0.0f);
-    min_dist = std::min(min_dist, w.buttons[0].x - w.robot.x);
-    max_speed = std::max(max_speed, w.robot.vx);
+    min_dist = std::min(min_dist, w.buttons[0].x - w.robot().x);
+    max_speed = std::max(max_speed, w.robot().vx);
     touched = touched || (w.touched & 1u);
   }
-  const float dist = w.buttons[0].x - w.robot.x;
+  const float dist = w.buttons[0].x - w.robot().x;
   std::printf("[ measured ] head-on: final centre distance %.5f, min %.5f, impact speed <= %.3f\n", dist, min_dist,
               max_speed);
   EXPECT_NEAR(dist, 0.25f, 0.002f);
   EXPECT_GT(min_dist, 0.25f - 2.0f * kContactSlopM);
   EXPECT_TRUE(touched);
-  EXPECT_TRUE(robot_touches_button(w.rm, w.robot, w.buttons[0], kButtonR));
-  EXPECT_NEAR(w.robot.y, 0.0f, 1e-4f);
-  EXPECT_LT(std::fabs(w.robot.vx), 1e-3f);  // resting against it while thrusting
+  EXPECT_TRUE(robot_touches_button(w.rm, w.robot(), w.buttons[0], kButtonR));
+  EXPECT_NEAR(w.robot().y, 0.0f, 1e-4f);
+  EXPECT_LT(std::fabs(w.robot().vx), 1e-3f);  // resting against it while thrusting
 }
 
 // backing into a button: the circle hits, the centre stops 0.2 from the button centre
@@ -204,9 +208,9 @@ TEST(ContactsTestButton, CircleStopsAtTwoRadii) {
   float min_dist = 1e9f;
   for (int s = 0; s < 150; ++s) {
     w.env_step(-1.0f, 0.0f);
-    min_dist = std::min(min_dist, w.robot.x - w.buttons[0].x);
+    min_dist = std::min(min_dist, w.robot().x - w.buttons[0].x);
   }
-  const float dist = w.robot.x - w.buttons[0].x;
+  const float dist = w.robot().x - w.buttons[0].x;
   std::printf("[ measured ] backing: final centre distance %.5f, min %.5f\n", dist, min_dist);
   EXPECT_NEAR(dist, 0.2f, 0.002f);
   EXPECT_GT(min_dist, 0.2f - 2.0f * kContactSlopM);
@@ -216,14 +220,14 @@ TEST(ContactsTestButton, CircleStopsAtTwoRadii) {
 // drifting sideways (the robot is a hovercraft) into a button
 TEST(ContactsTestButton, SideDriftStopsAtTwoRadii) {
   World w;
-  w.robot.vy = 1.2f;
+  w.vy = 1.2;
   w.buttons[0] = Vec2{0.0f, 0.45f};
   w.num_buttons = 1;
   float min_dist = 1e9f;
   bool touched = false;
   for (int s = 0; s < 100; ++s) {
     w.env_step(0.0f, 0.0f);
-    const float d = hypotf2(w.buttons[0].x - w.robot.x, w.buttons[0].y - w.robot.y);
+    const float d = hypotf2(w.buttons[0].x - w.robot().x, w.buttons[0].y - w.robot().y);
     min_dist = std::min(min_dist, d);
     touched = touched || (w.touched & 1u);
   }
@@ -232,7 +236,7 @@ TEST(ContactsTestButton, SideDriftStopsAtTwoRadii) {
   EXPECT_TRUE(touched);
   // never through: the impact's impulse (through the origin, not the COM) starts the yaw servo's
   // chatter (MODEL.md §3.3), so the robot wiggles against the button and slowly slides off sideways
-  EXPECT_LT(w.robot.y, w.buttons[0].y - 0.19f);
+  EXPECT_LT(w.robot().y, w.buttons[0].y - 0.19f);
 }
 
 TEST(ContactsTestButton, TouchQueryMatchesContacts) {
@@ -273,20 +277,20 @@ TEST(ContactsTestBox, RobotPushesBoxHeadOn) {
     }
     contact = contact || w.robot_box;
     max_box_speed = std::max(max_box_speed, w.box.vx);
-    const float gap = w.box.x - w.robot.x;
+    const float gap = w.box.x - w.robot().x;
     EXPECT_GT(gap, 0.3f);  // the box stays ahead
     EXPECT_LT(gap, 0.6f);
   }
   std::printf(
       "[ measured ] push: box x %.3f y %.4f yaw %.4f, robot x %.3f vx %.3f, box vx %.3f, "
       "max depth %.5f\n",
-      w.box.x, w.box.y, w.box.yaw, w.robot.x, w.robot.vx, w.box.vx, max_depth);
+      w.box.x, w.box.y, w.box.yaw, w.robot().x, w.robot().vx, w.box.vx, max_depth);
   EXPECT_TRUE(contact);
   EXPECT_GT(w.box.x, 1.5f);  // 2 s of full thrust: the box is shoved well ahead
   EXPECT_LT(std::fabs(w.box.y), 0.05f);
   EXPECT_LT(std::fabs(w.box.yaw), 0.2f);
   EXPECT_LT(max_depth, 3e-3f);  // no interpenetration beyond a few mm
-  EXPECT_GT(w.robot.vx, 1.0f);
+  EXPECT_GT(w.robot().vx, 1.0f);
 }
 
 // MuJoCo: a push 0.15 m off-centre spins the box away within ~50 steps
@@ -483,7 +487,7 @@ TEST(ContactsTest, NarrowPhaseGeometry) {
 // a box sliding into a button stops against it without passing through
 TEST(ContactsTestBox, BoxStopsAgainstButton) {
   World w;
-  w.robot = RobotBody{-3, -3, 0, 0, 0, 0};
+  w.set_robot({-3, -3, 0, 0, 0, 0});
   w.box = BoxBody{0.0f, 0.0f, 0.0f, 1.0f, 0.0f, 0.0f};
   w.buttons[0] = Vec2{0.3f + 0.1f + 0.015f, 0.2f};  // 15 mm ahead of the +x column's face
   w.num_buttons = 1;
@@ -510,6 +514,8 @@ namespace {
 // pinned chain chatters substep by substep (the robot's vx within about -0.02 .. +0.005 m/s, the box
 // rocking about its contact with vy ~ 0.03 m/s, with the box friction of 77e37d1 as with the
 // exact one), so one sample of vx says little; its mean over the last 10 env steps and its range do.
+// Measured (2026-12-18): mean vx -1.9e-4 m/s, max |vx| 0.0174 m/s, depth 0.9 mm; asserted with a
+// margin of about 2.5 on the mean and 1.4 on the chatter, which a chain that does not settle exceeds.
 TEST(ContactsTest, BoxPinnedAgainstButton) {
   World w;
   w.box = BoxBody{0.6f, 0.0f, 0.0f, 0, 0, 0};
@@ -517,26 +523,26 @@ TEST(ContactsTest, BoxPinnedAgainstButton) {
   w.num_buttons = 1;
   float max_depth = -1, max_speed = 0, x90 = 0;
   for (int s = 0; s < 100; ++s) {
-    if (s == 90) x90 = w.robot.x;
+    if (s == 90) x90 = w.robot().x;
     if (s < 90) {
       w.env_step(1.0f, 0.0f);
     } else {
       for (int k = 0; k < kSubsteps; ++k) {
         w.substep(1.0f, 0.0f);
-        max_speed = std::max(max_speed, std::fabs(w.robot.vx));
+        max_speed = std::max(max_speed, std::fabs(w.robot().vx));
       }
     }
     max_depth = std::max(max_depth, w.max_depth());
   }
-  const float mean_vx = (w.robot.x - x90) / (10.0f * kSubsteps * kH);
+  const float mean_vx = (w.robot().x - x90) / (10.0f * kSubsteps * kH);
   std::printf(
       "[ measured ] pinned: box x %.4f, robot x %.4f, last 10 steps: mean vx %.5f, max |vx| %.4f, max depth %.5f\n",
-      w.box.x, w.robot.x, mean_vx, max_speed, max_depth);
+      w.box.x, w.robot().x, mean_vx, max_speed, max_depth);
   EXPECT_NEAR(w.box.x, 0.7f, 3e-3f);
   EXPECT_LT(max_depth, 2.0f * kContactSlopM);
-  EXPECT_LT(std::fabs(mean_vx), 0.002f);
-  EXPECT_LT(max_speed, 0.05f);
-  EXPECT_NEAR(w.box.x - w.robot.x, 0.35f, 3e-3f);  // the nose against the notch face
+  EXPECT_LT(std::fabs(mean_vx), 5e-4f);
+  EXPECT_LT(max_speed, 0.025f);
+  EXPECT_NEAR(w.box.x - w.robot().x, 0.35f, 3e-3f);  // the nose against the notch face
 }
 
 // random pushes, turns and pins against buttons: no NaN, no blow-up, penetration stays small
@@ -546,33 +552,38 @@ TEST(ContactsTest, RandomScenesStayBounded) {
   float worst_depth = -1, worst_box_speed = 0, worst_robot_speed = 0;
   for (int scene = 0; scene < 40; ++scene) {
     World w;
-    w.robot = RobotBody{0, 0, 3.14159f * u(rng), 0, 0, 0};
+    w.set_robot({0, 0, 3.14159f * u(rng), 0, 0, 0});
     const float ang = 3.14159f * u(rng);
     w.box = BoxBody{0.6f * std::cos(ang), 0.6f * std::sin(ang), 3.14159f * u(rng), 0, 0, 0};
     w.num_buttons = 4;
     for (int b = 0; b < 4; ++b) {
-      do {  // keep-outs as the layout sampler's (box 0.2 + button 0.3)
+      // no button overlapping the box at the start: the box's reach (column corner 0.4243) plus the
+      // button radius, 5 mm to spare. (The layout sampler's keep-outs, box 0.2 + button 0.3, would
+      // allow 2 cm of overlap, which no shipped task can draw: Push's one button is at (3, -3), its box
+      // at least 1 m away. A box at rest is asleep until the robot comes near, so an overlap drawn
+      // at the start would stay until then.)
+      do {
         const float ba = ang + 0.6f * u(rng);
         const float bd = 1.0f + 0.3f * u(rng);
         w.buttons[b] = Vec2{bd * std::cos(ba), bd * std::sin(ba)};
-      } while (hypotf2(w.buttons[b].x - w.box.x, w.buttons[b].y - w.box.y) < 0.5f);
+      } while (hypotf2(w.buttons[b].x - w.box.x, w.buttons[b].y - w.box.y) < 0.53f);
     }
     for (int s = 0; s < 150; ++s) {
       // steer roughly towards the box, with noise
-      const float dx = w.box.x - w.robot.x, dy = w.box.y - w.robot.y;
-      float err = std::atan2(dy, dx) - w.robot.yaw;
+      const float dx = w.box.x - w.robot().x, dy = w.box.y - w.robot().y;
+      float err = std::atan2(dy, dx) - w.robot().yaw;
       err = std::atan2(std::sin(err), std::cos(err));
       const float u1 = std::clamp(2.0f * err + 0.3f * u(rng), -1.0f, 1.0f);
       w.env_step(1.0f, u1);
       worst_depth = std::max(worst_depth, w.max_depth());
       worst_box_speed = std::max(worst_box_speed, hypotf2(w.box.vx, w.box.vy));
-      worst_robot_speed = std::max(worst_robot_speed, hypotf2(w.robot.vx, w.robot.vy));
-      ASSERT_TRUE(std::isfinite(w.box.x) && std::isfinite(w.robot.x) && std::isfinite(w.box.wz));
+      worst_robot_speed = std::max(worst_robot_speed, hypotf2(w.robot().vx, w.robot().vy));
+      ASSERT_TRUE(std::isfinite(w.box.x) && std::isfinite(w.robot().x) && std::isfinite(w.box.wz));
     }
   }
   std::printf("[ measured ] random scenes: max depth %.5f, max box speed %.3f, max robot speed %.3f\n", worst_depth,
               worst_box_speed, worst_robot_speed);
-  EXPECT_LT(worst_depth, 5e-3f);
+  EXPECT_LT(worst_depth, 2.5e-3f);  // measured 1.0e-3 (2026-12-18)
   EXPECT_LT(worst_robot_speed, 1.6f);
   EXPECT_LT(worst_box_speed, 4.0f);
 }
