@@ -57,6 +57,7 @@ RobotBody run_free(float u0, float u1, int steps, const ReferenceOptions& option
 
 struct Deviation {
   double pos = 0, vel = 0;
+  double d[6] = {};  // reference − MuJoCo: x, y, yaw, vx, vy, wz
 };
 
 Deviation print_deviation(const char* label, const TestVector& t, const RobotBody& r) {
@@ -64,6 +65,7 @@ Deviation print_deviation(const char* label, const TestVector& t, const RobotBod
   std::printf("%-32s u=(%5.2f,%5.2f) N=%2d  dx=%+.2e dy=%+.2e dth=%+.2e dvx=%+.2e dvy=%+.2e dw=%+.2e\n", label,
               static_cast<double>(t.u0), static_cast<double>(t.u1), t.steps, d[0], d[1], d[2], d[3], d[4], d[5]);
   Deviation dev;
+  for (int i = 0; i < 6; ++i) dev.d[i] = d[i];
   for (int i = 0; i < 3; ++i) dev.pos = std::max(dev.pos, std::abs(d[i]));
   for (int i = 3; i < 6; ++i) dev.vel = std::max(dev.vel, std::abs(d[i]));
   return dev;
@@ -77,17 +79,43 @@ TEST(Box2DWorld, MujocoTestVectors) {
   }
 }
 
-// The alternatives, printed for the record (README.md); no assertions.
+// The alternatives of ReferenceOptions::damping (sim/reference/README.md, "Joint damping"), printed
+// beside the chosen formulation, with what the README records of them asserted (measured figures in
+// brackets):
+// * neither is closer to MuJoCo than the default on any test vector (velocities);
+// * com_implicit: the same as the default for pure translation (the correction vanishes at w = 0),
+//   and at least 10x worse while turning: vy off by more than 1e-2 m/s after 10 steps of full
+//   turn (1.7e-2; the default 4e-5) and the velocities 10x the default's (50x);
+// * explicit_origin: more than 1e-3 m/s off even for straight driving (1.5e-3 after 10 steps; the
+//   default 2e-6), w off by more than 0.05 rad/s and yaw by more than 3e-3 after one step of full
+//   turn (9.6e-2, 5.4e-3).
 TEST(Box2DWorld, DampingAlternativesForTheRecord) {
-  const struct {
-    const char* name;
-    RobotDamping damping;
-  } kModes[] = {{"com_implicit (no correction)", RobotDamping::com_implicit},
-                {"explicit_origin", RobotDamping::explicit_origin}};
-  for (const auto& mode : kModes) {
-    ReferenceOptions o;
-    o.damping = mode.damping;
-    for (const TestVector& t : kVectors) print_deviation(mode.name, t, run_free(t.u0, t.u1, t.steps, o));
+  ReferenceOptions com, expl;
+  com.damping = RobotDamping::com_implicit;
+  expl.damping = RobotDamping::explicit_origin;
+  for (const TestVector& t : kVectors) {
+    const Deviation d0 = print_deviation("default", t, run_free(t.u0, t.u1, t.steps));
+    const Deviation dc = print_deviation("com_implicit (no correction)", t, run_free(t.u0, t.u1, t.steps, com));
+    const Deviation de = print_deviation("explicit_origin", t, run_free(t.u0, t.u1, t.steps, expl));
+    SCOPED_TRACE(::testing::Message() << "u=(" << t.u0 << "," << t.u1 << ") N=" << t.steps);
+    EXPECT_GE(dc.vel, d0.vel - 1e-7);
+    EXPECT_GE(de.vel, d0.vel);
+    const bool full_turn = t.u0 == 0.03f && t.u1 == 0.97f;
+    if (t.u1 == 0.0f) {
+      EXPECT_NEAR(dc.pos, d0.pos, 1e-7);
+      EXPECT_NEAR(dc.vel, d0.vel, 1e-7);
+      if (t.steps == 10) {
+        EXPECT_GT(std::abs(de.d[3]), 1e-3);
+      }
+    }
+    if (full_turn && t.steps == 10) {
+      EXPECT_GT(std::abs(dc.d[4]), 1e-2);
+      EXPECT_GT(dc.vel, 10 * d0.vel);
+    }
+    if (full_turn && t.steps == 1) {
+      EXPECT_GT(std::abs(de.d[5]), 0.05);
+      EXPECT_GT(std::abs(de.d[2]), 3e-3);
+    }
   }
 }
 
