@@ -133,9 +133,12 @@ double min_slip(const Problem& p, const V3& v, double* max_slip) {
 //   missed this on ~55 of the pivoting and ~70 of the sliding cases, by up to 2.6e-4 m/s.
 // * Nearly stopping boxes (no point faster than mu g h, the speed one substep of friction takes)
 //   and nearly pivoting ones (a point under 1 % of the fastest) can still end in Gauss-Seidel's
-//   8 sweeps: 1e-3 m/s and 1e-2 rad/s (measured 5.5e-4 and 3.0e-3).
+//   8 sweeps: 1e-3 m/s and 6e-3 rad/s (measured 5.5e-4 and 3.0e-3, over 543 such cases).
 // * A stopping box is solved by Gauss-Seidel, approximately: its result must be slower than
-//   2e-3 m/s and 2e-2 rad/s (it then stops a substep later).
+//   2e-3 m/s and 7e-3 rad/s (measured 1.2e-3 and 3.3e-3 over 355 cases; it then stops a substep
+//   later).
+// Each class must occur often (at least 400 nearly stopping or pivoting, 250 stopping), so a change
+// of the draw cannot leave a tolerance without cases.
 TEST(BoxFriction, StepBoxVelocityIsTheCoulombMinimiser) {
   const BoxModel bm;
   const Problem p = make_problem(bm);
@@ -143,7 +146,7 @@ TEST(BoxFriction, StepBoxVelocityIsTheCoulombMinimiser) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   const double mu_g_h = static_cast<double>(bm.floor_friction * kG * kH);
   int sliding = 0, pivoting = 0, stopping = 0, near = 0;
-  double worst_v = 0, worst_w = 0, worst_near_v = 0, worst_near_w = 0;
+  double worst_v = 0, worst_w = 0, worst_near_v = 0, worst_near_w = 0, worst_stop_v = 0, worst_stop_w = 0;
   for (int k = 0; k < 3000; ++k) {
     const double scale = std::pow(10.0, -1.8 + 1.6 * (u(rng) + 1) / 2);  // 0.016 .. 0.63 m/s
     const float yaw = static_cast<float>(3.14159 * u(rng));
@@ -171,8 +174,10 @@ TEST(BoxFriction, StepBoxVelocityIsTheCoulombMinimiser) {
     const double ref_speed = std::hypot(ref[0], ref[1]);
     if (ref_speed < 1e-9 && std::abs(ref[2]) < 1e-8) {  // the box stops
       ++stopping;
+      worst_stop_v = std::max(worst_stop_v, std::hypot(got[0], got[1]));
+      worst_stop_w = std::max(worst_stop_w, std::abs(got[2]));
       EXPECT_LT(std::hypot(got[0], got[1]), 2e-3) << "case " << k;
-      EXPECT_LT(std::abs(got[2]), 2e-2) << "case " << k;
+      EXPECT_LT(std::abs(got[2]), 7e-3) << "case " << k;
       continue;
     }
     // step_box zeroes a speed below 1e-4 m/s and a spin below 1e-3 rad/s: skip where that applies
@@ -187,7 +192,7 @@ TEST(BoxFriction, StepBoxVelocityIsTheCoulombMinimiser) {
       worst_near_v = std::max(worst_near_v, dv);
       worst_near_w = std::max(worst_near_w, dw);
       EXPECT_LT(dv, 1e-3) << "case " << k << " (nearly stopping or pivoting)";
-      EXPECT_LT(dw, 1e-2) << "case " << k << " (nearly stopping or pivoting)";
+      EXPECT_LT(dw, 6e-3) << "case " << k << " (nearly stopping or pivoting)";
       continue;
     }
     ++(pivot ? pivoting : sliding);
@@ -198,11 +203,14 @@ TEST(BoxFriction, StepBoxVelocityIsTheCoulombMinimiser) {
   }
   std::printf("[ measured ] sliding %d, pivoting %d: worst |dv| %.2e m/s, |dw| %.2e rad/s\n", sliding, pivoting,
               worst_v, worst_w);
-  std::printf("[ measured ] nearly stopping or pivoting %d: worst |dv| %.2e m/s, |dw| %.2e rad/s; stopping %d\n", near,
-              worst_near_v, worst_near_w, stopping);
+  std::printf("[ measured ] nearly stopping or pivoting %d: worst |dv| %.2e m/s, |dw| %.2e rad/s\n", near, worst_near_v,
+              worst_near_w);
+  std::printf("[ measured ] stopping %d: fastest result %.2e m/s, %.2e rad/s\n", stopping, worst_stop_v, worst_stop_w);
   // the draw must exercise both exact paths
   EXPECT_GT(sliding, 500);
   EXPECT_GT(pivoting, 50);
+  EXPECT_GE(near, 400);
+  EXPECT_GE(stopping, 250);
 }
 
 }  // namespace
