@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "git_revision.h"  // generated at build time (cmake/GitRevision.cmake)
+#include "apps/bench_bf16.h"
 #include "apps/commands.h"
 #include "apps/rollout_loop.h"
 #include "common/atomic_file.h"
@@ -44,6 +45,8 @@ struct BenchArgs {
   int log_worlds = 2048, log_steps = 200, log_repeats = 3;
   std::string log_dir;  // empty: the system's temporary folder
   bool no_log = false;
+  std::string precision = "fp32";  // bf16: also the BF16 figures beside FP32's
+  bool paper_update = false;
 };
 
 void progress(const std::string& what) {
@@ -290,6 +293,15 @@ void run_bench(const BenchArgs& a) {
     kernels::PpoUpdateWorkload ppo(a.batch);
     report["ppo_update_sample_epochs_per_s"] = kernel_entry("PPO update (instinct actor + critic)", ppo, a.batch);
   }
+  if (a.precision == "bf16") {
+    Bf16BenchArgs b;
+    b.threads = a.threads;
+    b.batch = a.batch;
+    b.repeats = a.repeats;
+    b.paper_update = a.paper_update;
+    b.fp32_peak_gflops = peak.gflops;
+    report["bf16"] = bf16_figures(b, report);
+  }
   if (!a.no_log) report["hdf5_logging"] = logging_figures(a);
   if (!a.no_train) {
     // end to end: rollout + PPO update of a policy on Task Goal (Phase 1), timed over whole updates,
@@ -358,6 +370,14 @@ void run_bench(const BenchArgs& a) {
       o << key << "," << e["fast"] << "," << e["plain"] << "," << e["ratio"] << "," << e["fraction_of_fma_peak"]
         << ",fma_peak," << a.threads << ",\"" << cpu_model() << "\"\n";
     }
+    if (report.contains("bf16"))  // fast = bf16, plain = fp32 of the same run, the limit the BF16 peak
+      for (const char* key :
+           {"dense_512x512_tanh_samples_per_s", "inference_samples_per_s", "ppo_update_sample_epochs_per_s"}) {
+        const json& e = report["bf16"][key];
+        o << "bf16_" << key << "," << e["fast"] << "," << e["fp32"] << "," << e["ratio_to_fp32"] << ","
+          << e["fraction_of_peak"] << ",bf16_peak_" << report["bf16"]["path"].get<std::string>() << "," << a.threads
+          << ",\"" << cpu_model() << "\"\n";
+      }
     if (report.contains("training_samples_per_s"))
       for (auto& [size, e] : report["training_samples_per_s"].items())
         o << "training_samples_per_s_" << size << "," << e["fast"] << "," << e["plain"] << "," << e["ratio"] << ","
@@ -392,6 +412,7 @@ void run_bench(const BenchArgs& a) {
     std::printf("%-44s %14.4g %14.4g %7.1fx %11.1f%%\n", key, e["fast"].get<double>(), e["plain"].get<double>(),
                 e["ratio"].get<double>(), 100 * e["fraction_of_fma_peak"].get<double>());
   }
+  if (report.contains("bf16")) print_bf16_figures(report["bf16"]);
   if (report.contains("training_samples_per_s"))
     for (auto& [size, e] : report["training_samples_per_s"].items())
       std::printf("%-44s %14.4g %14.4g %7.1fx %11.1f%%\n",
@@ -449,6 +470,14 @@ void add_bench_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--log-dir", args->log_dir, "Folder for the HDF5 logging files (default: the temporary folder)");
   cmd->add_flag("--no-log", args->no_log, "Skip the HDF5 logging figures");
+  cmd->add_option("--precision", args->precision,
+                  "bf16: also time the towers with BF16 GEMMs (the fastest unit this CPU has; IR2L_BF16_PATH "
+                  "picks another) beside the FP32 figures of the same run, against the unit's measured peak")
+      ->check(CLI::IsMember({"fp32", "bf16"}))
+      ->capture_default_str();
+  cmd->add_flag("--paper-update", args->paper_update,
+                "With --precision bf16: time one whole paper-scale update (216,000 samples, 3x512) in fp32 with "
+                "the paper layout and in bf16 with the wide layout (about a minute each on 2 slow cores)");
   cmd->callback([args] { run_command("bench", [&] { run_bench(*args); }); });
 }
 

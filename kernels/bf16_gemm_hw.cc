@@ -12,7 +12,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cpuid.h>
+#include <vector>
 #include <cstdint>
 #include <cstring>
 
@@ -27,6 +29,7 @@ namespace ir2l::kernels {
 bool bf16_avx512bf16_available() { return false; }
 bool bf16_amx_available() { return false; }
 bool bf16_gemm_hardware(const GemmArgs&, bool) { return false; }
+double bf16_unit_peak_gflops(Bf16Path, int, double, int) { return 0.0; }
 
 #else
 
@@ -288,7 +291,78 @@ void gemm_amx(const GemmArgs& g, bool parallel) {
   }
 }
 
+// ---- peak probes: no memory traffic, independent accumulators ----------------------------------------
+__attribute__((target("avx512f,avx512bw,avx512vl,avx512bf16"), noipa)) float dp_chains(long iters) {
+  __m512 acc[12];
+  for (int c = 0; c < 12; ++c) acc[c] = _mm512_set1_ps(static_cast<float>(c));
+  const __m512i a = _mm512_set1_epi32(0x3F803F80), b = _mm512_set1_epi32(0x3A803A80);  // 1.0, ~1e-3
+  for (long i = 0; i < iters; ++i) {
+#pragma GCC unroll 12
+    for (int c = 0; c < 12; ++c)
+      acc[c] = _mm512_dpbf16_ps(acc[c], reinterpret_cast<const __m512bh&>(a), reinterpret_cast<const __m512bh&>(b));
+  }
+  __m512 s = acc[0];
+  for (int c = 1; c < 12; ++c) s = _mm512_add_ps(s, acc[c]);
+  return _mm512_reduce_add_ps(s);
+}
+constexpr double kDpFlops = 12.0 * 16 * 2 * 2;  // per iteration: 12 instructions x 16 lanes x 2 MACs
+
+__attribute__((target("avx512f,amx-tile,amx-bf16"), noipa)) float tdp_chains(long iters) {
+  alignas(64) std::uint16_t src[kT * kKt];
+  for (int i = 0; i < kT * kKt; ++i) src[i] = 0x3A80;
+  alignas(64) float out[kT * kT];
+  amx_begin();
+  _tile_zero(0);
+  _tile_zero(1);
+  _tile_zero(2);
+  _tile_zero(3);
+  _tile_loadd(4, src, 64);
+  _tile_loadd(5, src, 64);
+  _tile_loadd(6, src, 64);
+  _tile_loadd(7, src, 64);
+  for (long i = 0; i < iters; ++i) {
+    _tile_dpbf16ps(0, 4, 6);
+    _tile_dpbf16ps(1, 4, 7);
+    _tile_dpbf16ps(2, 5, 6);
+    _tile_dpbf16ps(3, 5, 7);
+  }
+  _tile_stored(0, out, 64);
+  amx_end();
+  return out[0];
+}
+constexpr double kTdpFlops = 4.0 * kT * kT * kKt * 2;  // per iteration: 4 tiles of 16 x 16 x 32 MACs
+
+double probe_once(Bf16Path path, int threads, long iters) {
+  std::vector<float> sink(static_cast<std::size_t>(threads), 0.0f);
+  const auto t0 = std::chrono::steady_clock::now();
+#pragma omp parallel num_threads(threads)
+  sink[static_cast<std::size_t>(omp_get_thread_num())] = path == Bf16Path::kAmx ? tdp_chains(iters) : dp_chains(iters);
+  const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  volatile float keep = sink[0];
+  (void)keep;
+  return (path == Bf16Path::kAmx ? kTdpFlops : kDpFlops) * static_cast<double>(iters) * threads / sec / 1e9;
+}
+
 }  // namespace
+
+double bf16_unit_peak_gflops(Bf16Path path, int threads, double seconds, int repeats) {
+  if (path == Bf16Path::kEmulated || !bf16_path_available(path) || threads < 1 || repeats < 1) return 0.0;
+  long iters = 1 << 12;
+  for (;;) {  // calibrate to about `seconds` per run
+    const auto t0 = std::chrono::steady_clock::now();
+    probe_once(path, threads, iters);
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (s > 0.02) {
+      iters = static_cast<long>(static_cast<double>(iters) * seconds / s) + 1;
+      break;
+    }
+    iters *= 4;
+  }
+  std::vector<double> g;
+  for (int r = 0; r < repeats; ++r) g.push_back(probe_once(path, threads, iters));
+  std::sort(g.begin(), g.end());
+  return g[g.size() / 2];
+}
 
 bool bf16_avx512bf16_available() { return cpu().avx512bf16; }
 bool bf16_amx_available() { return cpu().amx; }

@@ -18,4 +18,9 @@ bool bf16_amx_available();         // compiled in, CPU has AMX-TILE and AMX-BF16
 // returns true; returns false (nothing done) when the emulation must run it
 bool bf16_gemm_hardware(const GemmArgs& g, bool parallel);
 
+// the unit's own peak (all `threads` together, GFLOP/s, 1 multiply-add = 2 flops): TDPBF16PS on
+// tiles held in registers (AMX) or 12 independent VDPBF16PS chains (AVX512-BF16), median of
+// `repeats` runs of about `seconds`; 0 for the emulation (its peak is the FP32 FMA peak)
+double bf16_unit_peak_gflops(Bf16Path path, int threads, double seconds = 0.2, int repeats = 5);
+
 }  // namespace ir2l::kernels

@@ -29,9 +29,10 @@ double max_diff(const float* a, const float* b, std::size_t n) {
   return m;
 }
 
-Mlp tower(int in, int out, Activation head, int extra, std::uint64_t seed, std::uint32_t id) {
+Mlp tower(int in, int out, Activation head, int extra, std::uint64_t seed, std::uint32_t id, Precision precision) {
   Mlp m({in, 512, 512, 512, out}, Activation::kTanh, head, extra);
   m.init(seed, id);
+  m.precision = precision;
   return m;
 }
 
@@ -53,14 +54,16 @@ Timing time_median(const std::function<void()>& fn, int repeats, int warmup) {
 // ---- (a) dense ----------------------------------------------------------------------------------
 struct DenseWorkload::State {
   DenseShape s;
+  Precision precision = Precision::kFp32;
   AlignedVector<float> W, b, X, Yf, Yp;
 };
 
-DenseWorkload::DenseWorkload(int in, int out, int batch, std::uint64_t seed) : s_(new State) {
+DenseWorkload::DenseWorkload(int in, int out, int batch, std::uint64_t seed, Precision precision) : s_(new State) {
   require_positive(in, "DenseWorkload", "in");
   require_positive(out, "DenseWorkload", "out");
   require_positive(batch, "DenseWorkload", "batch");
   s_->s = DenseShape{in, out, batch};
+  s_->precision = precision;
   const float bound = 1.0f / std::sqrt(static_cast<float>(in));
   s_->W.resize(static_cast<std::size_t>(in) * out);
   s_->b.resize(static_cast<std::size_t>(out));
@@ -74,11 +77,11 @@ DenseWorkload::DenseWorkload(int in, int out, int batch, std::uint64_t seed) : s
 DenseWorkload::~DenseWorkload() = default;
 void DenseWorkload::run_fast() {
   dense_forward(s_->W.data(), s_->b.data(), s_->s, s_->X.data(), s_->s.batch, s_->Yf.data(), s_->s.batch,
-                Activation::kTanh);
+                Activation::kTanh, s_->precision);
 }
 void DenseWorkload::run_plain() {
   dense_forward_plain(s_->W.data(), s_->b.data(), s_->s, s_->X.data(), s_->s.batch, s_->Yp.data(), s_->s.batch,
-                      Activation::kTanh);
+                      Activation::kTanh, s_->precision);
 }
 double DenseWorkload::flops() const { return 2.0 * s_->s.in * s_->s.out * s_->s.batch; }
 int DenseWorkload::batch() const { return s_->s.batch; }
@@ -97,13 +100,13 @@ struct InferenceWorkload::State {
   const float* input(int i) const { return i < 2 ? obs.data() : inst_obs.data(); }
 };
 
-InferenceWorkload::InferenceWorkload(int batch, std::uint64_t seed) : s_(new State) {
+InferenceWorkload::InferenceWorkload(int batch, std::uint64_t seed, Precision p) : s_(new State) {
   require_positive(batch, "InferenceWorkload", "batch");
   s_->N = batch;
-  s_->nets.push_back(tower(92, 2, Activation::kTanh, 2, seed, 1));      // policy actor
-  s_->nets.push_back(tower(92, 1, Activation::kIdentity, 0, seed, 2));  // policy critic
-  s_->nets.push_back(tower(94, 3, Activation::kTanh, 3, seed, 3));      // instinct actor
-  s_->nets.push_back(tower(94, 1, Activation::kIdentity, 0, seed, 4));  // instinct critic
+  s_->nets.push_back(tower(92, 2, Activation::kTanh, 2, seed, 1, p));      // policy actor
+  s_->nets.push_back(tower(92, 1, Activation::kIdentity, 0, seed, 2, p));  // policy critic
+  s_->nets.push_back(tower(94, 3, Activation::kTanh, 3, seed, 3, p));      // instinct actor
+  s_->nets.push_back(tower(94, 1, Activation::kIdentity, 0, seed, 4, p));  // instinct critic
   s_->obs.resize(92 * static_cast<std::size_t>(batch));
   s_->inst_obs.resize(94 * static_cast<std::size_t>(batch));
   fill_uniform(s_->obs.data(), s_->obs.size(), seed, 10, -1.0f, 1.0f);
@@ -144,9 +147,9 @@ struct Learner {
   TowerActivations acts_a, acts_c;
   AlignedVector<float> logp, dlogp, dv, dmean;
   double last_loss = 0;
-  Learner(std::uint64_t seed, int N)
-      : actor(tower(94, 3, Activation::kTanh, 3, seed, 3)),
-        critic(tower(94, 1, Activation::kIdentity, 0, seed, 4)),
+  Learner(std::uint64_t seed, int N, Precision p)
+      : actor(tower(94, 3, Activation::kTanh, 3, seed, 3, p)),
+        critic(tower(94, 1, Activation::kIdentity, 0, seed, 4, p)),
         opt_a(actor.num_params()),
         opt_c(critic.num_params()),
         logp(static_cast<std::size_t>(N)),
@@ -164,12 +167,12 @@ struct PpoUpdateWorkload::State {
   std::unique_ptr<Learner> fast, plain;
 };
 
-PpoUpdateWorkload::PpoUpdateWorkload(int batch, std::uint64_t seed) : s_(new State) {
+PpoUpdateWorkload::PpoUpdateWorkload(int batch, std::uint64_t seed, Precision precision) : s_(new State) {
   require_positive(batch, "PpoUpdateWorkload", "batch");
   const int N = batch;
   s_->N = N;
-  s_->fast = std::make_unique<Learner>(seed, N);
-  s_->plain = std::make_unique<Learner>(seed, N);
+  s_->fast = std::make_unique<Learner>(seed, N, precision);
+  s_->plain = std::make_unique<Learner>(seed, N, precision);
   const std::size_t n = static_cast<std::size_t>(N);
   s_->X.resize(94 * n);
   fill_uniform(s_->X.data(), s_->X.size(), seed, 20, -1.0f, 1.0f);

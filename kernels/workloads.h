@@ -6,11 +6,14 @@
 //      minibatch of 4096: training forward, Gaussian log-prob, PPO loss, backward, global-norm clip,
 //      Adam. One run = `batch` sample-epochs.
 // Inputs are synthetic and fixed by the seed. Threads: whatever OpenMP is set to (callers set 2).
+// `precision`: the towers' GEMM arithmetic (kernels/bf16.h); the plain twins follow it too.
 #pragma once
 
 #include <cstdint>
 #include <functional>
 #include <memory>
+
+#include "kernels/bf16.h"
 
 namespace ir2l::kernels {
 
@@ -23,7 +26,8 @@ Timing time_median(const std::function<void()>& fn, int repeats, int warmup = 1)
 
 class DenseWorkload {
  public:
-  explicit DenseWorkload(int in = 512, int out = 512, int batch = 4096, std::uint64_t seed = 1);
+  explicit DenseWorkload(int in = 512, int out = 512, int batch = 4096, std::uint64_t seed = 1,
+                         Precision precision = Precision::kFp32);
   ~DenseWorkload();
   void run_fast();
   void run_plain();
@@ -38,7 +42,7 @@ class DenseWorkload {
 
 class InferenceWorkload {
  public:
-  explicit InferenceWorkload(int batch = 4096, std::uint64_t seed = 1);
+  explicit InferenceWorkload(int batch = 4096, std::uint64_t seed = 1, Precision precision = Precision::kFp32);
   ~InferenceWorkload();
   void run_fast();
   void run_plain();
@@ -53,7 +57,7 @@ class InferenceWorkload {
 
 class PpoUpdateWorkload {
  public:
-  explicit PpoUpdateWorkload(int batch = 4096, std::uint64_t seed = 1);
+  explicit PpoUpdateWorkload(int batch = 4096, std::uint64_t seed = 1, Precision precision = Precision::kFp32);
   ~PpoUpdateWorkload();
   void run_fast();       // one gradient step on the fast networks
   void run_plain();      // one gradient step on the plain twin's own copy of the networks
