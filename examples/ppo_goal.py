@@ -3,7 +3,7 @@ no framework): Gaussian policy and value MLPs (2 x 64, tanh), GAE, clipped surro
 and reward normalisation. Uses Debian's PyTorch (python3-torch; CPU).
 
     OMP_WAIT_POLICY=PASSIVE PYTHONPATH=build/py/python .venv/bin/python examples/ppo_goal.py \
-        [--total-steps 2000000 --num-envs 64 --threads 2 --seed 1]
+        [--total-steps 1000000 --num-envs 64 --threads 2 --seed 1]
 
 Prints, every few updates, the mean undiscounted return and cost of the last finished episodes
 (1000 steps each) beside a uniform random policy's, measured first with the same seed.
@@ -76,7 +76,7 @@ def random_baseline(args):
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--total-steps", type=int, default=2_000_000)
+    p.add_argument("--total-steps", type=int, default=1_000_000)
     p.add_argument("--num-envs", type=int, default=64)
     p.add_argument("--num-steps", type=int, default=128, help="steps per env per update")
     p.add_argument("--lr", type=float, default=3e-4)

@@ -10,8 +10,9 @@ from gymnasium.utils.env_checker import check_env
 import ir2l
 
 
+@pytest.mark.filterwarnings("ignore:.*Box observation space (minimum|maximum) value is:UserWarning")
 @pytest.mark.parametrize("task", ["goal", "buttons", "push"])
-def test_check_env(task):
+def test_check_env(task):  # the observation is unbounded (velocities, accelerations): Box(-inf, inf)
     check_env(ir2l.Env(task, seed=1), skip_render_check=True)
 
 
