@@ -13,6 +13,7 @@
 #include <Python.h>
 #include <omp.h>
 
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -60,6 +61,22 @@ struct Fresh {
     return nb::ndarray<nb::numpy, T>(p, shape, owner);
   }
   T* data;
+};
+
+// one call at a time on a Core: step / reset / close from two Python threads at once would race on
+// the simulator's buffers (the GIL is released inside), so the second one raises instead
+class Busy {
+ public:
+  explicit Busy(std::atomic<bool>& flag) : flag_(flag) {
+    if (flag_.exchange(true))
+      throw std::runtime_error("another thread is inside step() or reset() of this environment");
+  }
+  ~Busy() { flag_.store(false); }
+  Busy(const Busy&) = delete;
+  Busy& operator=(const Busy&) = delete;
+
+ private:
+  std::atomic<bool>& flag_;
 };
 
 class Core {
@@ -114,7 +131,10 @@ class Core {
   bool closed() const { return env_ == nullptr; }
   bool last_step_held_gil() const { return last_step_held_gil_; }
   std::string task_preset_text() const { return sim::task_preset_text(params_); }
-  void close() { env_.reset(); }
+  void close() {
+    Busy busy(busy_);
+    env_.reset();
+  }
 
   // Starts new episodes and returns the observations (N, 92). seed: every world restarts at
   // episode 0 of that seed. Without: the first call starts episode 0 of the constructor's seed,
@@ -122,6 +142,7 @@ class Core {
   // already reset keeps that new episode). mask (N,) uint8: only those worlds (no seed then).
   nb::ndarray<nb::numpy, float> reset(std::optional<uint64_t> seed,
                                       std::optional<nb::ndarray<const uint8_t, nb::ndim<1>, nb::c_contig>> mask) {
+    Busy busy(busy_);
     check_open();
     const uint8_t* m = nullptr;
     if (mask) {
@@ -165,6 +186,7 @@ class Core {
   // others zero) in same_step mode when some episode ended, else None; cost_mask (N,) bool: false
   // for worlds that only reset this step (next_step mode), else None (all true).
   nb::tuple step(nb::ndarray<const float, nb::ndim<2>, nb::c_contig, nb::device::cpu> actions) {
+    Busy busy(busy_);
     check_open();
     if (!started_) throw std::invalid_argument("step before reset: call reset() first");
     if (actions.shape(0) != static_cast<size_t>(n_) || actions.shape(1) != 2)
@@ -311,6 +333,7 @@ class Core {
   std::unique_ptr<sim::BatchEnv> env_;
   int n_ = 0, stride_ = 0;
   bool started_ = false, last_step_held_gil_ = true;
+  std::atomic<bool> busy_{false};
   AlignedVector<float> obs_fm_, term_fm_, actions_fm_, reward_, cost_;
   std::vector<uint8_t> done_;
   std::vector<int32_t> steps_before_;

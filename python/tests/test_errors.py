@@ -146,3 +146,31 @@ def test_python_thread_runs_while_step_runs():
     stop.set()
     th.join()
     assert grew >= 1
+
+
+def test_concurrent_calls_raise_instead_of_racing():
+    env = ir2l.VectorEnv("push", num_envs=16384, seed=0, num_threads=1)
+    env.reset()
+    a = np.zeros((16384, 2), np.float32)
+    errors, stop = [], threading.Event()
+
+    def other():
+        while not stop.is_set():
+            try:
+                env.step(a)
+            except RuntimeError as e:
+                errors.append(str(e))
+
+    th = threading.Thread(target=other)
+    th.start()
+    try:
+        for _ in range(20):
+            try:
+                env.step(a)
+            except RuntimeError as e:
+                errors.append(str(e))
+    finally:
+        stop.set()
+        th.join()
+    assert all("another thread is inside step() or reset()" in e for e in errors)
+    env.step(a)  # and still usable
