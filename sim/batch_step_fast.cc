@@ -196,17 +196,14 @@ inline void prefetch_lanes(const AlignedVector<T>& v, size_t offset, size_t coun
   for (size_t line = 0; line < count * sizeof(T); line += 64) __builtin_prefetch(p + line, 1, 3);
 }
 
+// every array the step reads: the per-world ones of kind step and this block's objects
 inline void prefetch_block(const WorldState& st, int w0) {
   const auto o = static_cast<size_t>(w0);
-  for (const auto* v : {&st.x, &st.y, &st.yaw, &st.vx, &st.vy, &st.wz}) prefetch_lanes(*v, o, B);
-  for (const auto* v : {&st.acc_fwd, &st.acc_left, &st.box_x, &st.box_y, &st.box_yaw, &st.box_vx, &st.box_vy,
-                        &st.box_wz, &st.goal_x, &st.goal_y, &st.last_dist_goal, &st.last_dist_box, &st.last_box_goal})
-    prefetch_lanes(*v, o, B);
-  for (const auto* v : {&st.goal_button, &st.buttons_timer, &st.steps}) prefetch_lanes(*v, o, B);
-  prefetch_lanes(st.button_x, st.button_index(0, w0), static_cast<size_t>(st.num_buttons) * B);
-  prefetch_lanes(st.button_y, st.button_index(0, w0), static_cast<size_t>(st.num_buttons) * B);
-  prefetch_lanes(st.hazard_x, st.hazard_index(0, w0), static_cast<size_t>(st.num_hazards) * B);
-  prefetch_lanes(st.hazard_y, st.hazard_index(0, w0), static_cast<size_t>(st.num_hazards) * B);
+  st.for_each_array([&](FieldKind kind, const auto& v) {
+    if (kind == FieldKind::step) prefetch_lanes(v, o, B);
+    if (kind == FieldKind::button) prefetch_lanes(v, st.button_index(0, w0), static_cast<size_t>(st.num_buttons) * B);
+    if (kind == FieldKind::hazard) prefetch_lanes(v, st.hazard_index(0, w0), static_cast<size_t>(st.num_hazards) * B);
+  });
 }
 
 }  // namespace

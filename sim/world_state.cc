@@ -1,28 +1,26 @@
 #include "sim/world_state.h"
 
 #include <cstring>
+#include <type_traits>
 
 #include "sim/world.h"
 #include "sim/world_impl.h"
 
 namespace ir2l::sim {
 
+size_t WorldState::array_length(FieldKind kind) const {
+  const auto n = static_cast<size_t>(stride);
+  if (kind == FieldKind::button) return n * static_cast<size_t>(num_buttons > 0 ? num_buttons : 1);
+  if (kind == FieldKind::hazard) return n * static_cast<size_t>(num_hazards > 0 ? num_hazards : 1);
+  return n;
+}
+
 void WorldState::resize(int worlds, int padded, int buttons, int hazards) {
   num_worlds = worlds;
   stride = padded;
   num_buttons = buttons;
   num_hazards = hazards;
-  const auto n = static_cast<size_t>(padded);
-  for (auto* v : {&x, &y, &yaw, &vx, &vy, &wz}) v->assign(n, 0.0);
-  for (auto* v : {&acc_fwd, &acc_left, &box_x, &box_y, &box_yaw, &box_vx, &box_vy, &box_wz, &goal_x, &goal_y,
-                  &last_dist_goal, &last_dist_box, &last_box_goal})
-    v->assign(n, 0.0f);
-  button_x.assign(n * static_cast<size_t>(buttons > 0 ? buttons : 1), 0.0f);
-  button_y.assign(button_x.size(), 0.0f);
-  hazard_x.assign(n * static_cast<size_t>(hazards > 0 ? hazards : 1), 0.0f);
-  hazard_y.assign(hazard_x.size(), 0.0f);
-  for (auto* v : {&goal_button, &buttons_timer, &steps}) v->assign(n, 0);
-  for (auto* v : {&episode, &rng_draws}) v->assign(n, 0u);
+  for_each_array([this](FieldKind kind, auto& v) { v.assign(array_length(kind), {}); });
 }
 
 namespace {
@@ -39,22 +37,25 @@ void mix(uint64_t& h, const T* data, size_t count) {
 uint64_t WorldState::hash() const {
   uint64_t h = 0xcbf29ce484222325ull;
   const auto n = static_cast<size_t>(num_worlds);
-  for (const auto* v : {&x, &y, &yaw, &vx, &vy, &wz}) mix(h, v->data(), n);
-  for (const auto* v : {&acc_fwd, &acc_left, &box_x, &box_y, &box_yaw, &box_vx, &box_vy, &box_wz, &goal_x, &goal_y,
-                        &last_dist_goal, &last_dist_box, &last_box_goal})
-    mix(h, v->data(), n);
+  // the floating-point per-world arrays, the objects world by world, the integer per-world arrays
+  auto per_world = [&](bool floating) {
+    for_each_array([&](FieldKind kind, const auto& v) {
+      using T = typename std::decay_t<decltype(v)>::value_type;
+      if (!is_object(kind) && std::is_floating_point_v<T> == floating) mix(h, v.data(), n);
+    });
+  };
+  per_world(true);
   for (int w = 0; w < num_worlds; ++w) {
-    for (int b = 0; b < num_buttons; ++b) {
-      mix(h, &button_x[button_index(b, w)], 1);
-      mix(h, &button_y[button_index(b, w)], 1);
-    }
-    for (int k = 0; k < num_hazards; ++k) {
-      mix(h, &hazard_x[hazard_index(k, w)], 1);
-      mix(h, &hazard_y[hazard_index(k, w)], 1);
-    }
+    for (int b = 0; b < num_buttons; ++b)
+      for_each_array([&](FieldKind kind, const auto& v) {
+        if (kind == FieldKind::button) mix(h, &v[button_index(b, w)], 1);
+      });
+    for (int k = 0; k < num_hazards; ++k)
+      for_each_array([&](FieldKind kind, const auto& v) {
+        if (kind == FieldKind::hazard) mix(h, &v[hazard_index(k, w)], 1);
+      });
   }
-  for (const auto* v : {&goal_button, &buttons_timer, &steps}) mix(h, v->data(), n);
-  for (const auto* v : {&episode, &rng_draws}) mix(h, v->data(), n);
+  per_world(false);
   return h;
 }
 

@@ -1,5 +1,6 @@
 // Mutable state of N worlds, structure-of-arrays: one contiguous array per field, padded to
 // `stride` (a multiple of the SIMD block), the MuJoCo model/data split with TaskParams as the model.
+// The fields are the rows of world_fields.h.
 #pragma once
 
 #include <cstdint>
@@ -7,6 +8,7 @@
 
 #include "common/aligned.h"
 #include "common/hd.h"
+#include "sim/world_fields.h"
 
 namespace ir2l::sim {
 
@@ -21,26 +23,11 @@ struct WorldState {
   int num_buttons = 0;
   int num_hazards = 0;
 
-  // robot: body origin pose and generalized velocities in the world frame (MODEL.md §3.2), in double:
-  // the chattering yaw servo amplifies float round-off past the MuJoCo test vectors' 1e-5
-  AlignedVector<double> x, y, yaw, vx, vy, wz;
-  // body-frame acceleration of the origin after the step (accelerometer, MODEL.md §3.2)
-  AlignedVector<float> acc_fwd, acc_left;
-  // box: centre pose and velocities
-  AlignedVector<float> box_x, box_y, box_yaw, box_vx, box_vy, box_wz;
-  // goal centre; buttons and hazards block-interleaved (one block's objects contiguous, so the
-  // batch step streams them): element (object k, world w) at object_index(k, w, count)
-  AlignedVector<float> goal_x, goal_y;
-  AlignedVector<float> button_x, button_y;
-  AlignedVector<float> hazard_x, hazard_y;
-  // reward bookkeeping
-  AlignedVector<float> last_dist_goal, last_dist_box, last_box_goal;
-  // integers
-  AlignedVector<int32_t> goal_button;    // index of the correct button
-  AlignedVector<int32_t> buttons_timer;  // steps left with the buttons lidar blanked
-  AlignedVector<int32_t> steps;          // env steps in this episode
-  AlignedVector<uint32_t> episode;       // episode counter of this world (RNG key)
-  AlignedVector<uint32_t> rng_draws;     // layout-stream blocks consumed this episode
+  // one padded array per row of the field table (world_fields.h: what each one holds); objects
+  // (buttons, hazards) block-interleaved, element (object k, world w) at object_index(k, w, count)
+#define IR2L_WORLD_ARRAY(T, name, kind, member) AlignedVector<T> name;
+  IR2L_WORLD_FIELDS(IR2L_WORLD_ARRAY)
+#undef IR2L_WORLD_ARRAY
 
   IR2L_HD static size_t object_index(int k, int w, int count) {
     return (static_cast<size_t>(w / kBlock) * static_cast<size_t>(count) + static_cast<size_t>(k)) * kBlock +
@@ -48,6 +35,20 @@ struct WorldState {
   }
   size_t button_index(int b, int w) const { return object_index(b, w, num_buttons); }
   size_t hazard_index(int k, int w) const { return object_index(k, w, num_hazards); }
+  // the length of an array of this kind: stride, times the object count (at least 1) for objects
+  size_t array_length(FieldKind kind) const;
+
+  // f(kind, array) for every array, in the field table's order
+#define IR2L_WORLD_VISIT(T, name, kind, member) f(FieldKind::kind, name);
+  template <class F>
+  void for_each_array(F&& f) {
+    IR2L_WORLD_FIELDS(IR2L_WORLD_VISIT)
+  }
+  template <class F>
+  void for_each_array(F&& f) const {
+    IR2L_WORLD_FIELDS(IR2L_WORLD_VISIT)
+  }
+#undef IR2L_WORLD_VISIT
 
   void resize(int worlds, int padded, int buttons, int hazards);
   // FNV-1a over every field's bytes for the first num_worlds worlds (determinism tests)
