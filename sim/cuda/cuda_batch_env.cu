@@ -172,34 +172,9 @@ struct CudaBatchEnv::Impl {
   // calls f(device pointer, host vector) for every field, in WorldState's order
   template <class State, class F>
   static void for_each_field(const DeviceWorldState& d, State& h, F f) {
-    f(d.x, h.x);
-    f(d.y, h.y);
-    f(d.yaw, h.yaw);
-    f(d.vx, h.vx);
-    f(d.vy, h.vy);
-    f(d.wz, h.wz);
-    f(d.acc_fwd, h.acc_fwd);
-    f(d.acc_left, h.acc_left);
-    f(d.box_x, h.box_x);
-    f(d.box_y, h.box_y);
-    f(d.box_yaw, h.box_yaw);
-    f(d.box_vx, h.box_vx);
-    f(d.box_vy, h.box_vy);
-    f(d.box_wz, h.box_wz);
-    f(d.goal_x, h.goal_x);
-    f(d.goal_y, h.goal_y);
-    f(d.button_x, h.button_x);
-    f(d.button_y, h.button_y);
-    f(d.hazard_x, h.hazard_x);
-    f(d.hazard_y, h.hazard_y);
-    f(d.last_dist_goal, h.last_dist_goal);
-    f(d.last_dist_box, h.last_dist_box);
-    f(d.last_box_goal, h.last_box_goal);
-    f(d.goal_button, h.goal_button);
-    f(d.buttons_timer, h.buttons_timer);
-    f(d.steps, h.steps);
-    f(d.episode, h.episode);
-    f(d.rng_draws, h.rng_draws);
+#define IR2L_FIELD_PAIR(T, name, kind, member) f(d.name, h.name);
+    IR2L_WORLD_FIELDS(IR2L_FIELD_PAIR)
+#undef IR2L_FIELD_PAIR
   }
 };
 
@@ -223,19 +198,9 @@ CudaBatchEnv::CudaBatchEnv(const TaskParams& params, int num_worlds, uint64_t se
   s.stride = shape.stride;
   s.num_buttons = shape.num_buttons;
   s.num_hazards = shape.num_hazards;
-  const auto n = static_cast<size_t>(s.stride);
-  const size_t nb = n * static_cast<size_t>(s.num_buttons > 0 ? s.num_buttons : 1);
-  const size_t nh = n * static_cast<size_t>(s.num_hazards > 0 ? s.num_hazards : 1);
-  for (double** f : {&s.x, &s.y, &s.yaw, &s.vx, &s.vy, &s.wz}) *f = m.alloc<double>(n);
-  for (float** f : {&s.acc_fwd, &s.acc_left, &s.box_x, &s.box_y, &s.box_yaw, &s.box_vx, &s.box_vy, &s.box_wz, &s.goal_x,
-                    &s.goal_y, &s.last_dist_goal, &s.last_dist_box, &s.last_box_goal})
-    *f = m.alloc<float>(n);
-  s.button_x = m.alloc<float>(nb);
-  s.button_y = m.alloc<float>(nb);
-  s.hazard_x = m.alloc<float>(nh);
-  s.hazard_y = m.alloc<float>(nh);
-  for (int32_t** f : {&s.goal_button, &s.buttons_timer, &s.steps}) *f = m.alloc<int32_t>(n);
-  for (uint32_t** f : {&s.episode, &s.rng_draws}) *f = m.alloc<uint32_t>(n);
+#define IR2L_ALLOC_FIELD(T, name, kind, member) s.name = m.alloc<T>(shape.array_length(FieldKind::kind));
+  IR2L_WORLD_FIELDS(IR2L_ALLOC_FIELD)
+#undef IR2L_ALLOC_FIELD
   m.d_failures = m.alloc<int>(1);
   m.d_params = m.alloc<DeviceTaskParams>(1);
   const DeviceTaskParams host = device_params(params, m.d_failures);

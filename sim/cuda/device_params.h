@@ -15,6 +15,7 @@
 #include "sim/narrow_phase.h"
 #include "sim/sim_ops.h"
 #include "sim/task_params.h"
+#include "sim/world_fields.h"
 #include "sim/world_state.h"
 
 namespace ir2l::sim::cuda {
@@ -53,17 +54,13 @@ struct DeviceTaskParams {
   int* failures = nullptr;  // device int: bit (1 << LayoutFailure) set by any world whose layout failed
 };
 
-// The world arrays of CudaBatchEnv as raw device pointers (WorldState's names and indexing).
+// The world arrays of CudaBatchEnv as raw device pointers (WorldState's names and indexing, one per
+// row of world_fields.h).
 struct DeviceWorldState {
   int num_worlds = 0, stride = 0, num_buttons = 0, num_hazards = 0;
-  double *x = nullptr, *y = nullptr, *yaw = nullptr, *vx = nullptr, *vy = nullptr, *wz = nullptr;
-  float *acc_fwd = nullptr, *acc_left = nullptr;
-  float *box_x = nullptr, *box_y = nullptr, *box_yaw = nullptr, *box_vx = nullptr, *box_vy = nullptr, *box_wz = nullptr;
-  float *goal_x = nullptr, *goal_y = nullptr;
-  float *button_x = nullptr, *button_y = nullptr, *hazard_x = nullptr, *hazard_y = nullptr;
-  float *last_dist_goal = nullptr, *last_dist_box = nullptr, *last_box_goal = nullptr;
-  int32_t *goal_button = nullptr, *buttons_timer = nullptr, *steps = nullptr;
-  uint32_t *episode = nullptr, *rng_draws = nullptr;
+#define IR2L_DEVICE_ARRAY(T, name, kind, member) T* name = nullptr;
+  IR2L_WORLD_FIELDS(IR2L_DEVICE_ARRAY)
+#undef IR2L_DEVICE_ARRAY
 
   IR2L_HD size_t button_index(int b, int w) const { return WorldState::object_index(b, w, num_buttons); }
   IR2L_HD size_t hazard_index(int k, int w) const { return WorldState::object_index(k, w, num_hazards); }
