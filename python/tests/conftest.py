@@ -11,6 +11,13 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 
+try:
+    import ir2l._core  # noqa: F401
+except ImportError as e:
+    pytest.exit(f"cannot import ir2l._core ({e}): build it and put it on the path, e.g. "
+                "scripts/test_python.sh build/py, or PYTHONPATH=build/py/python after "
+                "cmake --build build/py --target _core", returncode=4)
+
 
 def ir2l_bin() -> str | None:
     b = os.environ.get("IR2L_BIN")
