@@ -121,31 +121,37 @@ def test_step_releases_the_gil():
 
 
 def test_python_thread_runs_while_step_runs():
+    """With a switch interval far longer than the test, the interpreter never takes the GIL from
+    this thread by force: a waiting thread runs only when this one releases it. The helper wakes
+    as the steps begin; it sees phase 1 only if a step released the GIL (else only at join())."""
+    import sys
+
     env = ir2l.VectorEnv("push", num_envs=16384, seed=0, num_threads=1)
     env.reset()
     a = np.zeros((16384, 2), np.float32)
-    inside = threading.Event()
-    counter = [0]
-    stop = threading.Event()
+    step = env._core.step  # the C++ call alone (numpy may release the GIL in its own copies)
+    go = threading.Lock()
+    go.acquire()
+    phase, seen = [0], []
 
-    def spin():
-        inside.wait()
-        while not stop.is_set():
-            counter[0] += 1
+    def helper():
+        go.acquire()  # blocks without the GIL until the main thread lets go
+        seen.append(phase[0])
 
-    th = threading.Thread(target=spin)
-    th.start()
-    # counts taken right before and right after each step call: with the GIL held through the
-    # call, the other thread could not run in between (a handful of switch intervals at most)
-    inside.set()
-    grew = 0
-    for _ in range(8):
-        before = counter[0]
-        env.step(a)
-        grew += counter[0] > before
-    stop.set()
-    th.join()
-    assert grew >= 1
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(60.0)
+    try:
+        th = threading.Thread(target=helper)
+        th.start()
+        phase[0] = 1
+        go.release()
+        for _ in range(5):
+            step(a)
+        phase[0] = 2
+        th.join()
+    finally:
+        sys.setswitchinterval(old)
+    assert seen == [1]
 
 
 def test_concurrent_calls_raise_instead_of_racing():
