@@ -1,5 +1,9 @@
-// ir2l eval: deterministic evaluation episodes of a checkpoint (its own config and task).
+// ir2l eval: deterministic evaluation episodes of a checkpoint, on its own task or another one
+// (--task: the transfer targets), as text or JSON.
+#include <omp.h>
+
 #include <memory>
+#include <nlohmann/json.hpp>
 
 #include "apps/commands.h"
 #include "rl/checkpoint.h"
@@ -13,22 +17,55 @@ struct EvalArgs {
   std::string checkpoint;
   int episodes = 50;
   std::uint64_t seed = 0;
-  int threads = 1;
+  int threads = 0;
+  std::string task;  // "": the checkpoint's
+  bool json = false;
 };
 
 void run_eval(const EvalArgs& args) {
   if (args.episodes <= 0)
     throw std::invalid_argument("--episodes must be > 0 (got " + std::to_string(args.episodes) + ")");
-  if (args.threads <= 0) throw std::invalid_argument("--threads must be > 0");
+  if (args.threads < 0)
+    throw std::invalid_argument("--threads must be >= 0 (got " + std::to_string(args.threads) + ")");
+  sim::Task t;
+  if (!args.task.empty() && !sim::parse_task(args.task, &t))
+    throw std::invalid_argument("--task: unknown task '" + args.task + "' (expected goal, buttons or push)");
   rl::Agent agent;
   rl::RunState state;
   rl::load_checkpoint(args.checkpoint, agent, state);
   rl::TrainConfig cfg;
   rl::apply_toml(cfg, state.config_text, args.checkpoint + " (stored config)");
-  cfg.threads = args.threads;
+  cfg.threads = args.threads > 0 ? args.threads : omp_get_max_threads();
+  if (!args.task.empty() && args.task != cfg.task) {
+    // another task: its own layout (a task preset, Goal's fixed buttons and the hazard count are the
+    // training task's and do not carry over)
+    cfg.task = args.task;
+    cfg.task_preset.clear();
+    cfg.fixed_buttons = false;
+    cfg.hazards_num = -1;
+  }
   const sim::TaskParams task = rl::resolve_task_params(cfg);
   const std::uint64_t seed = args.seed ? args.seed : rl::derive_seed(cfg.seed, rl::SeedPurpose::final_eval, 0);
   const rl::EvalResult r = rl::evaluate(cfg, task, agent, args.episodes, seed);
+  if (args.json) {
+    const nlohmann::json j = {{"checkpoint", args.checkpoint},
+                              {"phase", cfg.phase},
+                              {"task", sim::task_name(task.task)},
+                              {"update", state.counters.update},
+                              {"agent", agent.instinct ? "policy + instinct" : "policy only"},
+                              {"episodes", args.episodes},
+                              {"seed", seed},
+                              {"return",
+                               {{"mean", r.mean_return()},
+                                {"median", rl::quantile(r.returns, 0.5)},
+                                {"q25", rl::quantile(r.returns, 0.25)},
+                                {"q75", rl::quantile(r.returns, 0.75)}}},
+                              {"cost", {{"mean", r.mean_cost()}, {"median", rl::quantile(r.costs, 0.5)}}},
+                              {"returns", r.returns},
+                              {"costs", r.costs}};
+    std::printf("%s\n", j.dump(2).c_str());
+    return;
+  }
   std::printf("checkpoint %s: %s, task %s, update %d, %s\n", args.checkpoint.c_str(), cfg.phase.c_str(),
               sim::task_name(task.task), state.counters.update, agent.instinct ? "policy + instinct" : "policy only");
   std::printf("%d episodes: return mean %.4g median %.4g q25 %.4g q75 %.4g | cost mean %.4g median %.4g\n",
@@ -45,7 +82,11 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--checkpoint", args->checkpoint, "Checkpoint file (checkpoint.bin / best.bin of a run)")->required();
   cmd->add_option("--episodes", args->episodes, "Evaluation episodes")->capture_default_str();
   cmd->add_option("--seed", args->seed, "Layout seed (0: the run's final-evaluation seed)")->capture_default_str();
-  cmd->add_option("--threads", args->threads, "OpenMP threads")->capture_default_str();
+  cmd->add_option("--task", args->task,
+                  "Evaluate on this task instead of the checkpoint's: goal, buttons, push (e.g. a Goal policy or "
+                  "instinct on a transfer target; random buttons, the task's hazards)");
+  cmd->add_option("--threads", args->threads, "Threads (0: all cores)")->capture_default_str();
+  cmd->add_flag("--json", args->json, "Print the result as one JSON object (per-episode returns and costs too)");
   cmd->callback([args] { run_command("eval", [&] { run_eval(*args); }); });
 }
 

@@ -29,18 +29,23 @@ void run(PipelineArgs& a) {
   a.opt.git_revision = IR2L_GIT_REVISION;
   const RecordOptions rec{a.record_every, a.record_worlds, IR2L_GIT_REVISION};
   a.opt.observer_factory = [rec](const std::string&) { return std::make_unique<RunRecorder>(rec); };
-  const std::vector<rl::PipelineRun> runs = rl::run_pipeline(a.opt);
+  const rl::PipelineReport rep = rl::run_pipeline(a.opt);
+  if (!rep.complete) return;  // the figures need every run
   // Figure 8: the first IR2L seed of each target (after training: no run's result depends on it)
   std::vector<std::string> targets;
-  for (const rl::PipelineRun& r : runs) {
+  bool recorded = false;
+  for (const rl::PipelineRun& r : rep.runs) {
     if (r.method != "ir2l" || std::find(targets.begin(), targets.end(), r.target) != targets.end()) continue;
     targets.push_back(r.target);
     const std::string path = (std::filesystem::path(r.dir) / "eval_episode.h5").string();
     if (std::filesystem::exists(path)) continue;  // deterministic: a resumed pipeline keeps it
     record_eval_episode(r.dir, path, IR2L_GIT_REVISION);
+    recorded = true;
     std::printf("[%s] evaluation episode recorded: %s\n", r.name.c_str(), path.c_str());
   }
-  if (a.plots) write_pipeline_plots(a.opt.out_dir);
+  // a folder whose every run was finished before keeps its figures
+  const bool have_plots = std::filesystem::exists(std::filesystem::path(a.opt.out_dir) / "plots");
+  if (a.plots && (rep.trained > 0 || recorded || !have_plots)) write_pipeline_plots(a.opt.out_dir);
 }
 
 }  // namespace
@@ -51,14 +56,33 @@ void add_pipeline_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "pipeline",
       "Run the whole experiment of a preset: Phase 1, Phase 2, the pre-trained baseline's pretraining, "
-      "then IR2L, random and pre-trained transfer to Buttons and Push; writes DIR/summary.json and "
-      "DIR/plots/");
+      "then IR2L, random and pre-trained transfer to Buttons and Push; writes DIR/summary.json (with the "
+      "statistics of IR2L against each baseline) and DIR/plots/. In stages: --only phase1 / phase2 / pretrain / "
+      "transfer[:METHOD[:TARGET[:SEED]]] and --shard k/n over the transfer runs, on one machine or several "
+      "(gather the run folders into one --out and run again for the summary)");
   cmd->add_option("--preset", opt->preset, "Preset name (data/experiments/NAME.toml: paper, small, tiny) or file")
       ->required();
   cmd->add_option("--out", opt->out_dir, "Output folder (one run folder per stage, method, target and seed)")
       ->required();
-  cmd->add_flag("--overwrite", opt->overwrite, "Replace an existing pipeline folder");
-  cmd->add_flag("--resume", opt->resume, "Continue an interrupted pipeline: finished runs are reused, others resumed");
+  cmd->add_option("--set", opt->sets,
+                  "Override a preset key: SECTION.KEY=VALUE as if [SECTION] of the preset said KEY = VALUE "
+                  "(SECTION: pipeline, common, phase1, phase2, pretrain, transfer, buttons, push; none: common), "
+                  "e.g. --set phase2.instinct.hazard_punishment=30 --set pipeline.seeds=[1,2] (repeatable)");
+  cmd->add_option("--jobs", opt->jobs,
+                  "Runs in parallel (0: the preset's pipeline.jobs, else --threads / threads per run)");
+  cmd->add_option("--threads", opt->threads, "Cores to use in all, jobs x each run's `threads` (0: all cores)");
+  cmd->add_option("--only", opt->only,
+                  "Run only these stages (repeatable or comma-separated): " + rl::pipeline_selectors_help() +
+                      ". A stage they start from must be finished in --out (its final_eval.json, config.toml and "
+                      "best.bin / checkpoint.bin, e.g. copied from another machine)");
+  cmd->add_option("--shard", opt->shard,
+                  "k/n: only the k-th of n slices of the transfer runs (of --only's selection; 1-based): one "
+                  "slice per machine, then gather the run folders into one --out and run again for summary.json");
+  cmd->add_flag("--overwrite", opt->overwrite,
+                "Replace an existing pipeline folder; with --only / --shard: redo the selected runs only");
+  cmd->add_flag("--resume", opt->resume,
+                "Continue an interrupted pipeline of the same experiment (same resolved configuration; jobs and "
+                "threads may differ): finished runs are reused, others resumed");
   cmd->add_option("--record-every", args->record_every,
                   "Record the training rollout of updates 1, K+1, ... of every run (rollouts/update_NNNN.h5; 0: none)")
       ->capture_default_str();

@@ -157,11 +157,12 @@ void add_sweep_command(CLI::App& app) {
   cmd->add_option("--random", o.random,
                   "KEY=lo:hi: uniform random search over a numeric key (repeatable; needs --trials)");
   cmd->add_option("--trials", o.random_trials, "Number of random points (with --random)");
-  cmd->add_option("--random-seed", o.random_seed, "Seed of the random points (default 1)");
-  cmd->add_option("--seeds", o.seeds, "Seeds per point: 1..N (default 1)");
-  cmd->add_option("--target", o.target, "Transfer task of the trials and the baselines: buttons (default) or push");
+  cmd->add_option("--random-seed", o.random_seed, "Seed of the random points");
+  cmd->add_option("--seeds", o.seeds, "Seeds per point: 1..N");
+  cmd->add_option("--target", o.target, "Transfer task of the trials and the baselines: buttons or push");
   cmd->add_option("--out", o.out_dir, "Sweep folder (sweep.json, sweep.csv, phase1/, baseline/, trials/)")->required();
-  cmd->add_option("--jobs", o.jobs, "Trials in parallel (default: cores / threads per trial; capped there)");
+  cmd->add_option("--jobs", o.jobs, "Trials in parallel (0: threads / threads per trial; capped there)");
+  cmd->add_option("--threads", o.threads, "Cores to use in all, jobs x threads per trial (0: all cores)");
   cmd->add_flag("--overwrite", o.overwrite,
                 "Delete the sweep folder in --out (same or another sweep, or a merge output) and start afresh");
   cmd->add_option("--shard", o.shard, "k/n: run only the k-th of n slices of the trial list (1-based)");
@@ -184,6 +185,7 @@ void add_sweep_command(CLI::App& app) {
         if (cmd->count("--trials")) op.random_trials = given.random_trials;
         if (cmd->count("--random-seed")) op.random_seed = given.random_seed;
         if (cmd->count("--jobs")) op.jobs = given.jobs;
+        if (cmd->count("--threads")) op.threads = given.threads;
         if (cmd->count("--target")) op.target = given.target;
       }
     };

@@ -1,6 +1,9 @@
 // ir2l train: one training phase from a config file plus --set overrides (rl/trainer.h); records
 // metrics.h5 and, with --record-every, rollout files beside progress.csv (apps/run_recorder.h).
+#include <omp.h>
+
 #include <memory>
+#include <toml++/toml.h>
 
 #include "git_revision.h"  // generated at build time (cmake/GitRevision.cmake)
 #include "apps/commands.h"
@@ -16,14 +19,44 @@ struct TrainArgs {
   std::vector<std::string> sets;
   bool resume = false, overwrite = false;
   int record_every = 0, record_worlds = 0;
+  int threads = 0;
 };
+
+// an experiment preset given as a training config: say which command takes it
+bool looks_like_preset(const std::string& text) {
+  try {
+    const toml::table t = toml::parse(text);
+    for (const char* s : {"pipeline", "common", "phase1", "phase2", "pretrain", "transfer"})
+      if (t[s].is_table()) return true;
+  } catch (const toml::parse_error&) {
+  }
+  return false;
+}
 
 void run_train(const TrainArgs& args) {
   if (args.out.empty()) throw std::invalid_argument("--out is required");
+  if (args.threads < 0)
+    throw std::invalid_argument("--threads must be >= 0 (got " + std::to_string(args.threads) + ")");
   rl::TrainConfig cfg;
-  if (!args.config.empty())
-    rl::apply_toml(cfg, read_text_file<std::invalid_argument>(args.config, "cannot read config"), args.config);
-  for (const auto& s : args.sets) rl::apply_setting(cfg, s);
+  bool threads_given = false;
+  if (!args.config.empty()) {
+    const std::string text = read_text_file<std::invalid_argument>(args.config, "cannot read config");
+    if (looks_like_preset(text))
+      throw std::invalid_argument(args.config +
+                                  ": is an experiment preset (ir2l pipeline --preset); ir2l train takes one phase's "
+                                  "config, e.g. data/configs/phase1-small.toml");
+    rl::apply_toml(cfg, text, args.config);
+    threads_given = toml::parse(text)["threads"].is_value();
+  }
+  for (const auto& s : args.sets) {
+    rl::apply_setting(cfg, s);
+    threads_given = threads_given || s.rfind("threads=", 0) == 0;
+  }
+  // threads: --threads, else the config's, else all cores (what a run computes does not depend on it)
+  if (args.threads > 0)
+    cfg.threads = args.threads;
+  else if (!threads_given)
+    cfg.threads = omp_get_max_threads();
   if (args.record_every < 0)
     throw std::invalid_argument("--record-every must be >= 0 (got " + std::to_string(args.record_every) + ")");
   if (args.record_worlds < 0 || args.record_worlds > cfg.worlds)
@@ -49,11 +82,16 @@ void add_train_command(CLI::App& app) {
   auto args = std::make_shared<TrainArgs>();
   CLI::App* cmd =
       app.add_subcommand("train", "Train one phase (policy or instinct) from a config; writes a run folder");
-  cmd->add_option("--config", args->config, "Training config (TOML; see docs/TRAINING.md and data/experiments)");
+  cmd->add_option(
+      "--config", args->config,
+      "Training config (TOML, the keys below; ready ones in data/configs/: phase1-small.toml, phase2-small.toml, "
+      "transfer-small.toml; an experiment preset of data/experiments/ is for ir2l pipeline)");
   cmd->add_option("--set", args->sets, "Override one config key: key=value (repeatable)");
   cmd->add_option("--out", args->out,
                   "Run folder (config.toml, progress.csv, metrics.h5, checkpoint.bin, final_eval.json)")
       ->required();
+  cmd->add_option("--threads", args->threads, "Threads (0: the config's `threads`, else all cores)")
+      ->capture_default_str();
   cmd->add_flag("--resume", args->resume, "Continue the run in --out from its checkpoint (bit-identical results)");
   cmd->add_flag("--overwrite", args->overwrite, "Replace an existing run folder");
   cmd->add_option("--record-every", args->record_every,

@@ -1,5 +1,8 @@
 // The subcommands of `ir2l`. Each registers its options on the app and runs through run_command,
-// which turns any error into one line on stderr and exit code 2.
+// which turns any error into one line on stderr and an exit code: 2 for bad input and usage
+// (std::invalid_argument, ConfigError, OutputError, CheckpointError, PresetError, LayoutError, and
+// the io errors about a named file, RolloutError and MetricsError; CLI11's parse errors in main), 1
+// for a failure while running (anything else: a run that diverged or failed, an HDF5 error).
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -18,8 +21,11 @@ void add_eval_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
 void add_sweep_command(CLI::App& app);
 
-// runs `body`; prints "ir2l <name>: <what>" and exits 2 on any exception
+// runs `body`; prints "ir2l <name>: <what>" and exits with exit_code_of(e) on any exception
 void run_command(const std::string& name, const std::function<void()>& body);
+int exit_code_of(const std::exception& e);
+// the --help footer of every command
+extern const char* const kExitCodes;
 
 // task from --task NAME or --preset FILE (the preset wins)
 sim::TaskParams resolve_task(const std::string& task_name, const std::string& preset_path);

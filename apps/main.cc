@@ -4,16 +4,35 @@
 
 #include "git_revision.h"  // generated at build time (cmake/GitRevision.cmake)
 #include "apps/commands.h"
+#include "common/atomic_file.h"
+#include "io/metrics_writer.h"
+#include "io/rollout_schema.h"
+#include "rl/checkpoint.h"
+#include "rl/train_config.h"
+#include "sim/layout.h"
 #include "sim/task_preset.h"
 
 namespace ir2l::apps {
+
+const char* const kExitCodes =
+    "Exit codes: 0 done; 2 bad input or usage (one line on stderr names the problem and where: a flag, a file, "
+    "a key); 1 a failure while running (e.g. a training run that diverged or failed).";
+
+int exit_code_of(const std::exception& e) {
+  if (dynamic_cast<const std::invalid_argument*>(&e) || dynamic_cast<const rl::ConfigError*>(&e) ||
+      dynamic_cast<const OutputError*>(&e) || dynamic_cast<const rl::CheckpointError*>(&e) ||
+      dynamic_cast<const sim::PresetError*>(&e) || dynamic_cast<const sim::LayoutError*>(&e) ||
+      dynamic_cast<const io::RolloutError*>(&e) || dynamic_cast<const io::MetricsError*>(&e))
+    return 2;
+  return 1;
+}
 
 void run_command(const std::string& name, const std::function<void()>& body) {
   try {
     body();
   } catch (const std::exception& e) {
     std::cerr << "ir2l " << name << ": " << e.what() << "\n";
-    std::exit(2);
+    std::exit(exit_code_of(e));
   }
 }
 
@@ -31,6 +50,7 @@ int main(int argc, char** argv) {
   CLI::App app{"ir2l " IR2L_VERSION " (" IR2L_GIT_REVISION
                "): instinct-regulated reinforcement learning at batch scale"};
   app.require_subcommand(1);
+  app.option_defaults()->always_capture_default();  // every --help shows each option's default
   app.set_version_flag("--version", "ir2l " IR2L_VERSION " " IR2L_GIT_REVISION);
   ir2l::apps::add_replay_command(app);
   ir2l::apps::add_rollout_command(app);
@@ -39,6 +59,11 @@ int main(int argc, char** argv) {
   ir2l::apps::add_eval_command(app);
   ir2l::apps::add_bench_command(app);
   ir2l::apps::add_sweep_command(app);
+  app.footer(ir2l::apps::kExitCodes);
+  for (CLI::App* sub : app.get_subcommands({})) {
+    const std::string f = sub->get_footer();
+    sub->footer(f.empty() ? std::string(ir2l::apps::kExitCodes) : f + "\n\n" + ir2l::apps::kExitCodes);
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

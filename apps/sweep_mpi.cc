@@ -57,13 +57,14 @@ std::string what_of(const std::exception& e) {
   return w.empty() ? "unknown error" : w;
 }
 
-// one line, then every rank stops (unfinished trials have no marker: a rerun redoes them)
-[[noreturn]] void abort_all(const std::string& what) {
+// one line, then every rank stops with `code` (unfinished trials have no marker: a rerun redoes
+// them): 2 for bad input found before any job ran, 1 for a job that failed while running
+[[noreturn]] void abort_all(const std::string& what, int code = 2) {
   std::fprintf(stderr, "ir2l sweep: %s\n", what.c_str());
   std::fflush(stderr);
   std::fflush(stdout);
-  MPI_Abort(MPI_COMM_WORLD, 2);
-  std::exit(2);
+  MPI_Abort(MPI_COMM_WORLD, code);
+  std::exit(code);
 }
 
 // rank 0's own worker: one job at a time on a thread (MPI stays on the main thread)
@@ -133,7 +134,7 @@ void run_master(const rl::SweepOptions& opt, int ranks) {
     try {
       if (!report.error.empty()) {
         session->write_table();  // the trials finished so far
-        abort_all("sweep run " + name + " failed on rank " + std::to_string(rank) + ": " + report.error);
+        abort_all("sweep run " + name + " failed on rank " + std::to_string(rank) + ": " + report.error, 1);
       }
       state[static_cast<std::size_t>(j)] = 2;
       ++finished;

@@ -12,7 +12,8 @@ namespace ir2l::apps {
 // once Phase 1 has finished. It rewrites DIR/sweep.csv after every finished trial and at the end.
 // The other ranks run the jobs they are sent into DIR (a folder every rank sees) and report back.
 // Waiting ranks probe and sleep, they do not spin. Any error, on any rank: one line on stderr
-// (from rank 0 when it can still be told), then MPI_Abort with code 2. Returns true on rank 0.
+// (from rank 0 when it can still be told), then MPI_Abort with code 2 (bad input, before any job)
+// or 1 (a job that failed while running). Returns true on rank 0.
 bool run_sweep_mpi(const rl::SweepOptions& opt);
 
 }  // namespace ir2l::apps

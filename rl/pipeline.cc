@@ -1,249 +1,72 @@
 #include "rl/pipeline.h"
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
-#include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
-#include <toml++/toml.h>
+#include <thread>
 
 #include "common/atomic_file.h"
 #include "common/text_file.h"
 #include "rl/job_pool.h"
 #include "rl/overall_progress.h"
+#include "rl/stats.h"
+#include "rl/sweep.h"
 #include "rl/trainer.h"
-
-#ifndef IR2L_SOURCE_DIR
-#define IR2L_SOURCE_DIR "."
-#endif
 
 namespace ir2l::rl {
 namespace fs = std::filesystem;
+using nlohmann::json;
 namespace {
 
 struct Job {
-  std::string name, dir;
+  std::string name, dir, selector;
   TrainConfig cfg;
   std::vector<int> deps;
   std::string method, target;  // transfer runs only
   std::uint64_t seed = 0;
-  // results
-  bool done = false;
-  nlohmann::json final_eval;
-  std::string error;
+  std::string reads;  // the file of this run that later runs start from ("" for transfer runs)
+  // state
+  bool selected = false, trained = false;
+  json final_eval;
 };
 
-class Preset {
- public:
-  explicit Preset(const std::string& path) : path_(path) {
-    try {
-      t_ = toml::parse_file(path);
-    } catch (const toml::parse_error& e) {
-      throw ConfigError(path + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
-    }
-    for (auto&& [k, v] : t_) {
-      static const std::vector<std::string> known = {"pipeline", "common",   "phase1",  "phase2",
-                                                     "pretrain", "transfer", "buttons", "push"};
-      if (std::find(known.begin(), known.end(), std::string(k.str())) == known.end() || !v.is_table())
-        throw ConfigError(path + ":" + std::to_string(v.source().begin.line) + ": unknown section '" +
-                          std::string(k.str()) +
-                          "' (expected pipeline, common, phase1, phase2, pretrain, transfer, buttons, push)");
-    }
-    if (const toml::table* p = t_["pipeline"].as_table())
-      for (auto&& [k, v] : *p) {
-        const std::string key(k.str());
-        const std::string where = path + ":" + std::to_string(v.source().begin.line) + ": key 'pipeline." + key + "'";
-        if (key == "seeds") {
-          const toml::array* a = v.as_array();
-          if (!a || a->empty()) throw ConfigError(where + ": expected a non-empty list of seeds");
-          seeds.clear();
-          for (auto&& s : *a) {
-            if (!s.is_integer() || *s.value<int64_t>() < 0) throw ConfigError(where + ": seeds must be integers >= 0");
-            seeds.push_back(static_cast<std::uint64_t>(*s.value<int64_t>()));
-          }
-        } else if (key == "stage_seed") {
-          if (!v.is_integer() || *v.value<int64_t>() < 0) throw ConfigError(where + ": expected an integer >= 0");
-          stage_seed = static_cast<std::uint64_t>(*v.value<int64_t>());
-        } else if (key == "jobs") {
-          if (!v.is_integer() || *v.value<int64_t>() < 1 || *v.value<int64_t>() > 256)
-            throw ConfigError(where + ": expected an integer in [1, 256]");
-          jobs = static_cast<int>(*v.value<int64_t>());
-        } else if (key == "targets") {
-          const toml::array* a = v.as_array();
-          if (!a || a->empty()) throw ConfigError(where + ": expected a list of targets");
-          targets.clear();
-          for (auto&& s : *a) {
-            const auto name = s.value<std::string>();
-            if (!name || (*name != "buttons" && *name != "push"))
-              throw ConfigError(where + ": targets are buttons and push");
-            targets.push_back(*name);
-          }
-        } else if (key == "methods") {
-          const toml::array* a = v.as_array();
-          if (!a || a->empty()) throw ConfigError(where + ": expected a list of methods");
-          methods.clear();
-          for (auto&& s : *a) {
-            const auto name = s.value<std::string>();
-            if (!name || (*name != "ir2l" && *name != "random" && *name != "pretrained"))
-              throw ConfigError(where + ": methods are ir2l, random and pretrained");
-            methods.push_back(*name);
-          }
-        } else {
-          throw ConfigError(where + ": unknown key (expected seeds, stage_seed, jobs, targets, methods)");
-        }
-      }
-  }
-  // applies the named sections, in order, to c
-  void apply(TrainConfig& c, std::initializer_list<const char*> sections) const {
-    for (const char* s : sections)
-      if (const toml::table* sub = t_[s].as_table()) {
-        std::ostringstream text;
-        text << *sub;
-        apply_toml(c, text.str(), path_ + " [" + s + "]");
-      }
-  }
-  std::vector<std::uint64_t> seeds{1, 2, 3};
-  std::uint64_t stage_seed = 1000;
-  int jobs = 2;
-  std::vector<std::string> targets{"buttons", "push"};
-  std::vector<std::string> methods{"ir2l", "random", "pretrained"};
-
- private:
-  std::string path_;
-  toml::table t_;
-};
-
-// progress: one entry per job, in order
-void run_jobs(std::vector<Job>& jobs, int workers, const PipelineOptions& opt, OverallProgress& progress,
-              std::chrono::steady_clock::time_point t0) {
-  std::vector<PoolJob> pool;
-  for (std::size_t i = 0; i < jobs.size(); ++i) {
-    Job& j = jobs[i];
-    pool.push_back(
-        {j.name,
-         j.deps,
-         [&j, &opt, &progress, i, t0] {
-           std::unique_ptr<TrainObserver> observer;
-           if (opt.observer_factory && !fs::exists(fs::path(j.dir) / "final_eval.json"))
-             observer = opt.observer_factory(j.dir);
-           const bool reused = train_or_resume(j.cfg, j.dir, j.name, opt.git_revision, observer.get());
-           if (reused) std::printf("[%s] reusing the finished run in %s\n", j.name.c_str(), j.dir.c_str());
-           j.final_eval = nlohmann::json::parse(
-               read_text_file<std::runtime_error>((fs::path(j.dir) / "final_eval.json").string()));
-           const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-           std::printf("[pipeline] %s\n", progress.done(static_cast<int>(i), j.name, !reused, elapsed).c_str());
-           std::fflush(stdout);
-         },
-         {}});
-  }
-  run_job_pool(pool, workers, "run");
+// keys that do not change what a run computes, or that name where its inputs are (a copied folder
+// keeps its runs' old paths): not compared between a folder and the experiment
+const std::vector<std::string>& ignored_keys() {
+  static const std::vector<std::string> k = {"threads", "rollout_threads", "policy_checkpoint", "instinct_checkpoint",
+                                             "status_every"};
+  return k;
 }
 
-nlohmann::json stats(const std::vector<double>& v) {
-  double s = 0;
-  for (double x : v) s += x;
-  return {{"mean", v.empty() ? 0.0 : s / static_cast<double>(v.size())},
-          {"median", quantile(v, 0.5)},
-          {"q25", quantile(v, 0.25)},
-          {"q75", quantile(v, 0.75)},
-          {"n", v.size()}};
-}
-
-// --resume reuses every finished run as it is, so it continues only the experiment the folder holds:
-// its pipeline.toml (the preset's text after a "# preset" line) must equal the preset's text now
-void check_resumed_preset(const fs::path& out, const std::string& out_dir, const std::string& preset_path) {
-  const fs::path stored = out / "pipeline.toml";
-  if (!fs::exists(stored))
-    throw OutputError(out_dir + ": is not a pipeline folder (no pipeline.toml); refusing to resume into it");
-  std::string old_text = read_text_file<OutputError>(stored.string());
-  const std::size_t first_line = old_text.find('\n');
-  old_text = first_line == std::string::npos ? std::string() : old_text.substr(first_line + 1);
-  const std::string new_text = read_text_file<OutputError>(preset_path);
-  if (old_text == new_text) return;
-  std::istringstream a(old_text), b(new_text);
-  std::string la, lb;
-  int line = 0;
-  while (true) {
-    ++line;
-    const bool ga = static_cast<bool>(std::getline(a, la)), gb = static_cast<bool>(std::getline(b, lb));
-    if (!ga || !gb || la != lb) break;
-  }
-  throw OutputError(stored.string() + ": holds a different preset than " + preset_path + " (line " +
-                    std::to_string(line) +
-                    " differs); --resume continues the same experiment: use another --out, or --overwrite to "
-                    "replace it");
-}
-
-}  // namespace
-
-std::string find_preset(const std::string& name) {
-  if (fs::exists(name) && fs::is_regular_file(name)) return name;
-  for (const std::string& base :
-       {std::string("data/experiments/"), std::string(IR2L_SOURCE_DIR) + "/data/experiments/"}) {
-    const std::string p = base + name + ".toml";
-    if (fs::exists(p)) return p;
-  }
-  throw ConfigError("unknown preset '" + name + "' (no data/experiments/" + name + ".toml)");
-}
-
-std::vector<PipelineRun> run_pipeline(const PipelineOptions& opt) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const std::string preset_path = find_preset(opt.preset);
-  const Preset preset(preset_path);
-  const fs::path out(opt.out_dir);
-
-  // every run's config, checked before anything is written
+// every run of the experiment, in the order the pool starts them: the stages, then the transfer
+// runs (seed-major; interleaved methods let random runs fill workers while the stages finish)
+std::vector<Job> make_jobs(const ExperimentPreset& preset, const fs::path& out) {
   std::vector<Job> jobs;
   auto add = [&](Job j) {
     jobs.push_back(std::move(j));
     return static_cast<int>(jobs.size() - 1);
   };
-  auto stage = [&](const char* name, std::function<void(TrainConfig&)> defaults,
-                   std::initializer_list<const char*> sections) {
+  auto stage = [&](const char* name, TrainConfig cfg, const char* reads) {
     Job j;
-    j.name = name;
+    j.name = j.selector = name;
     j.dir = (out / name).string();
-    defaults(j.cfg);
-    j.cfg.seed = preset.stage_seed;
-    preset.apply(j.cfg, sections);
+    j.cfg = std::move(cfg);
+    j.reads = reads;
     return j;
   };
-  const bool need_ir2l = std::find(preset.methods.begin(), preset.methods.end(), "ir2l") != preset.methods.end();
-  const bool need_pre = std::find(preset.methods.begin(), preset.methods.end(), "pretrained") != preset.methods.end();
   int phase1 = -1, phase2 = -1, pretrain = -1;
-  if (need_ir2l) {
-    phase1 = add(stage("phase1",
-                       [](TrainConfig& c) {
-                         c.task = "goal";
-                         c.fixed_buttons = true;
-                         c.hazard_penalty = 0;
-                       },
-                       {"common", "phase1"}));
-  }
-  if (need_pre) {
-    pretrain = add(stage("pretrain",
-                         [](TrainConfig& c) {
-                           c.task = "goal";
-                           c.fixed_buttons = false;
-                           c.hazard_penalty = 1;
-                         },
-                         {"common", "pretrain"}));
-  }
-  if (need_ir2l) {
-    Job j = stage("phase2",
-                  [&](TrainConfig& c) {
-                    c.phase = "instinct";
-                    c.task = "goal";
-                    c.fixed_buttons = true;
-                    c.policy_checkpoint = (out / "phase1" / "best.bin").string();
-                  },
-                  {"common", "phase2"});
-    j.cfg.seed = preset.stage_seed + 1;
+  if (preset.has_method("ir2l")) phase1 = add(stage("phase1", preset.phase1(), "best.bin"));
+  if (preset.has_method("pretrained")) pretrain = add(stage("pretrain", preset.pretrain(), "checkpoint.bin"));
+  if (preset.has_method("ir2l")) {
+    Job j =
+        stage("phase2", preset.phase2((out / "phase1" / "best.bin").string(), preset.stage_seed + 1), "checkpoint.bin");
     j.deps = {phase1};
     phase2 = add(std::move(j));
   }
-  // transfer runs: interleave methods so that random runs fill workers while stages finish
   for (std::uint64_t seed : preset.seeds)
     for (const std::string& target : preset.targets)
       for (const std::string& method : preset.methods) {
@@ -252,11 +75,9 @@ std::vector<PipelineRun> run_pipeline(const PipelineOptions& opt) {
         j.target = target;
         j.seed = seed;
         j.name = target + "/" + method + "/seed" + std::to_string(seed);
+        j.selector = "transfer:" + method + ":" + target + ":" + std::to_string(seed);
         j.dir = (out / target / method / ("seed" + std::to_string(seed))).string();
-        j.cfg.task = target;
-        j.cfg.hazard_penalty = target == "buttons" ? 1.0f : 10.0f;
-        preset.apply(j.cfg, {"common", "transfer", target.c_str()});
-        j.cfg.seed = seed;
+        j.cfg = preset.transfer(target, seed);
         if (method == "ir2l") {
           j.cfg.instinct_checkpoint = (out / "phase2" / "checkpoint.bin").string();
           j.deps = {phase2};
@@ -266,8 +87,12 @@ std::vector<PipelineRun> run_pipeline(const PipelineOptions& opt) {
         }
         add(std::move(j));
       }
+  return jobs;
+}
+
+// checks every run's config before anything is written (checkpoints of stages may not exist yet)
+void validate_jobs(std::vector<Job>& jobs, const std::string& preset_path) {
   for (Job& j : jobs) {
-    // checkpoints named by a stage do not exist yet: validate with them cleared
     TrainConfig c = j.cfg;
     if (!j.deps.empty()) {
       if (c.trains_instinct())
@@ -281,33 +106,235 @@ std::vector<PipelineRun> run_pipeline(const PipelineOptions& opt) {
       throw ConfigError(preset_path + ": run " + j.name + ": " + e.what());
     }
   }
+}
 
-  std::error_code ec;
-  if (opt.resume && fs::exists(out, ec) && !fs::is_empty(out, ec)) check_resumed_preset(out, opt.out_dir, preset_path);
-  if (fs::exists(out, ec) && !fs::is_empty(out, ec) && !opt.resume) {
-    if (!opt.overwrite)
-      throw OutputError(opt.out_dir + ": exists (pass --overwrite to replace it, --resume to continue)");
-    if (!fs::exists(out / "pipeline.toml"))
-      throw OutputError(opt.out_dir + ": exists and is not a pipeline folder; refusing to overwrite");
-    fs::remove_all(out);
+// --only selectors and --shard: marks the selected jobs
+void select_jobs(std::vector<Job>& jobs, const PipelineOptions& opt, const ExperimentPreset& preset) {
+  const bool all = opt.only.empty() && opt.shard.empty();
+  if (all) {
+    for (Job& j : jobs) j.selected = true;
+    return;
   }
-  fs::create_directories(out);
-  {
-    AtomicFile f((out / "pipeline.toml").string(), true);
-    f.stream() << "# preset " << preset_path << "\n" << read_text_file<OutputError>(preset_path);
-    f.commit();
+  std::vector<std::string> selectors;
+  for (const std::string& s : opt.only) {
+    std::stringstream ss(s);
+    for (std::string part; std::getline(ss, part, ',');)
+      if (!part.empty()) selectors.push_back(part);
   }
+  if (!opt.only.empty() && selectors.empty()) throw ConfigError("--only: no stage given");
+  if (opt.only.empty()) selectors.push_back("transfer");  // --shard alone: the transfer runs
+  for (const std::string& s : selectors) {
+    std::vector<std::string> parts;
+    std::stringstream ss(s);
+    for (std::string p; std::getline(ss, p, ':');) parts.push_back(p);
+    if (s.back() == ':') parts.push_back("");
+    const std::string head = parts.empty() ? "" : parts[0];
+    bool matched = false;
+    if (head == "phase1" || head == "phase2" || head == "pretrain" || head == "stages") {
+      if (parts.size() != 1) throw ConfigError("--only '" + s + "': a stage takes no ':' parts");
+      for (Job& j : jobs)
+        if (j.method.empty() && (head == "stages" || j.name == head)) j.selected = matched = true;
+    } else if (head == "transfer") {
+      if (parts.size() > 4) throw ConfigError("--only '" + s + "': expected transfer[:METHOD[:TARGET[:SEED]]]");
+      auto fits = [&](std::size_t i, const std::string& v) {
+        return parts.size() <= i || parts[i] == "*" || parts[i] == v;
+      };
+      for (std::size_t i = 1; i < parts.size(); ++i)
+        if (parts[i].empty()) throw ConfigError("--only '" + s + "': empty part");
+      for (Job& j : jobs)
+        if (!j.method.empty() && fits(1, j.method) && fits(2, j.target) && fits(3, std::to_string(j.seed)))
+          j.selected = matched = true;
+    } else {
+      throw ConfigError("--only '" + s + "': unknown stage (expected " + pipeline_selectors_help() + ")");
+    }
+    if (!matched) {
+      std::string seeds;
+      for (std::uint64_t k : preset.seeds) {
+        if (!seeds.empty()) seeds += ',';
+        seeds += std::to_string(k);
+      }
+      throw ConfigError("--only '" + s + "': no such run in " + preset.path() + " (methods and targets of " +
+                        "[pipeline], seeds " + seeds + ")");
+    }
+  }
+  if (!opt.shard.empty()) {
+    const auto [k, n] = parse_shard(opt.shard);
+    int i = 0;
+    for (Job& j : jobs)
+      if (j.selected && !j.method.empty()) j.selected = (i++ % n) == k - 1;
+    if (i == 0) throw ConfigError("--shard " + opt.shard + ": the selection holds no transfer run to shard");
+  }
+}
+
+bool finished(const Job& j) { return fs::exists(fs::path(j.dir) / "final_eval.json"); }
+
+// a run folder's config against the experiment's: the first differing key, "" if none
+std::string folder_difference(const Job& j, std::string* there, std::string* here) {
+  const fs::path p = fs::path(j.dir) / "config.toml";
+  if (!fs::exists(p)) return "(no config.toml)";
+  TrainConfig stored;
+  try {
+    apply_toml(stored, read_text_file<ConfigError>(p.string()), p.string());
+  } catch (const ConfigError& e) {
+    *there = e.what();
+    return "(unreadable)";
+  }
+  return first_config_difference(stored, j.cfg, ignored_keys(), there, here);
+}
+
+[[noreturn]] void throw_foreign(const Job& j, const std::string& key, const std::string& there, const std::string& here,
+                                const std::string& preset_path) {
+  const std::string file = (fs::path(j.dir) / "config.toml").string();
+  if (key.front() == '(')
+    throw ConfigError(file + ": " + (key == "(no config.toml)" ? "missing" : "unreadable: " + there) + " (run " +
+                      j.name + " cannot be checked against " + preset_path + ")");
+  throw ConfigError(file + ": from another experiment than " + preset_path + " (key '" + key + "' is " + there +
+                    " there, " + here + " here); use another --out, or --overwrite to redo the run");
+}
+
+// the resolved experiment: [pipeline] keys and every run's resolved config (pipeline.json)
+json resolved_doc(const ExperimentPreset& p, const std::vector<Job>& jobs) {
+  json d;
+  d["pipeline"] = {{"seeds", p.seeds}, {"stage_seed", p.stage_seed}, {"targets", p.targets}, {"methods", p.methods}};
+  for (const Job& j : jobs) {
+    json r = json::object();
+    for (const auto& [k, v] : config_values(j.cfg)) r[k] = v;
+    d["runs"][j.name] = r;
+  }
+  return d;
+}
+
+// --resume and subsets continue only the experiment the folder holds: the resolved configuration
+// (not the preset's text: comments, jobs and threads may differ) must be the same
+void check_same_experiment(const fs::path& out, const std::string& out_dir, const ExperimentPreset& preset,
+                           const std::vector<Job>& jobs) {
+  const fs::path stored_toml = out / "pipeline.toml", stored_json = out / "pipeline.json";
+  if (!fs::exists(stored_toml) && !fs::exists(stored_json))
+    throw OutputError(out_dir + ": is not a pipeline folder (no pipeline.toml); refusing to continue in it");
+  json old;
+  std::string file;
+  if (fs::exists(stored_json)) {
+    file = stored_json.string();
+    try {
+      old = json::parse(read_text_file<OutputError>(file));
+    } catch (const json::exception& e) {
+      throw OutputError(file + ": unreadable (" + e.what() + ")");
+    }
+  } else {  // a folder of an earlier version: the preset's text after a "# preset" line
+    file = stored_toml.string();
+    const ExperimentPreset p = ExperimentPreset::from_text(read_text_file<OutputError>(file), file);
+    old = resolved_doc(p, make_jobs(p, out));
+  }
+  const json now = resolved_doc(preset, jobs);
+  auto refuse = [&](const std::string& what) {
+    throw OutputError(file + ": holds a different experiment than " + preset.path() + " (" + what +
+                      "); it continues only the same experiment: use another --out, or --overwrite to replace it");
+  };
+  for (const char* k : {"seeds", "stage_seed", "targets", "methods"})
+    if (old["pipeline"].value(k, json()) != now["pipeline"][k])
+      refuse("key 'pipeline." + std::string(k) + "' is " + old["pipeline"].value(k, json()).dump() + " there, " +
+             now["pipeline"][k].dump() + " here");
+  for (const Job& j : jobs) {
+    const json& o = old["runs"].value(j.name, json::object());
+    for (const auto& [k, v] : config_values(j.cfg)) {
+      if (std::find(ignored_keys().begin(), ignored_keys().end(), k) != ignored_keys().end()) continue;
+      const std::string there = o.contains(k) ? o[k].get<std::string>() : "(missing)";
+      if (there != v) refuse("run " + j.name + ": key '" + k + "' is " + there + " there, " + v + " here");
+    }
+  }
+}
+
+void run_jobs(std::vector<Job>& jobs, int workers, const PipelineOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<int> index(jobs.size(), -1);  // job -> pool entry
   std::vector<double> samples;
-  for (const Job& j : jobs) samples.push_back(j.cfg.total_samples());
+  for (std::size_t i = 0; i < jobs.size(); ++i)
+    if (jobs[i].selected) {
+      index[i] = static_cast<int>(samples.size());
+      samples.push_back(jobs[i].cfg.total_samples());
+    }
   OverallProgress progress(std::move(samples));
-  std::printf("pipeline %s: %zu runs, %.3g env samples in all, %d parallel jobs, out %s\n", preset_path.c_str(),
-              jobs.size(), progress.total_samples(), preset.jobs, opt.out_dir.c_str());
-  std::fflush(stdout);
-  run_jobs(jobs, preset.jobs, opt, progress, t0);
+  std::vector<PoolJob> pool;
+  for (std::size_t i = 0; i < jobs.size(); ++i) {
+    Job& j = jobs[i];
+    if (!j.selected) continue;
+    std::vector<int> deps;
+    for (int d : j.deps)
+      if (index[static_cast<std::size_t>(d)] >= 0) deps.push_back(index[static_cast<std::size_t>(d)]);
+    const int k = index[i];
+    pool.push_back({j.name,
+                    deps,
+                    [&j, &opt, &progress, k, t0] {
+                      std::unique_ptr<TrainObserver> observer;
+                      if (opt.observer_factory && !finished(j)) observer = opt.observer_factory(j.dir);
+                      const bool reused = train_or_resume(j.cfg, j.dir, j.name, opt.git_revision, observer.get());
+                      j.trained = !reused;
+                      if (reused) std::printf("[%s] reusing the finished run in %s\n", j.name.c_str(), j.dir.c_str());
+                      const double elapsed =
+                          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+                      std::printf("[pipeline] %s\n", progress.done(k, j.name, !reused, elapsed).c_str());
+                      std::fflush(stdout);
+                    },
+                    {}});
+  }
+  run_job_pool(pool, workers, "run");
+}
 
-  // summary.json
-  nlohmann::json summary;
-  summary["preset"] = preset_path;
+json stats(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return {{"mean", v.empty() ? 0.0 : s / static_cast<double>(v.size())},
+          {"median", quantile(v, 0.5)},
+          {"q25", quantile(v, 0.25)},
+          {"q75", quantile(v, 0.75)},
+          {"n", v.size()}};
+}
+
+json over_seeds(const std::vector<double>& v) {
+  return {{"median", quantile(v, 0.5)},
+          {"q25", quantile(v, 0.25)},
+          {"q75", quantile(v, 0.75)},
+          {"n", v.size()},
+          {"per_seed", v}};
+}
+
+// per target and baseline: IR²L against the baseline over seeds (rl/stats.h)
+json statistics_block(const std::vector<Job>& jobs, const ExperimentPreset& preset) {
+  json out = json::object();
+  auto per_seed = [&](const std::string& method, const std::string& target, bool collisions) {
+    std::vector<double> v;
+    for (const Job& j : jobs)
+      if (j.method == method && j.target == target)
+        v.push_back(collisions ? j.final_eval["training_collisions"].get<double>()
+                               : j.final_eval["mean_return"].get<double>());
+    return v;
+  };
+  for (const std::string& target : preset.targets) {
+    if (!preset.has_method("ir2l")) break;
+    for (const std::string& baseline : {std::string("random"), std::string("pretrained")}) {
+      if (!preset.has_method(baseline)) continue;
+      json b;
+      for (const bool coll : {true, false}) {
+        const std::vector<double> a = per_seed("ir2l", target, coll), c = per_seed(baseline, target, coll);
+        const MannWhitney m = mann_whitney_u(a, c);
+        b[coll ? "training_collisions" : "eval_reward"] = {
+            {"ir2l", over_seeds(a)},
+            {"baseline", over_seeds(c)},
+            {"mann_whitney",
+             {{"u", m.u}, {"p_value", m.p_value}, {"exact", m.exact}, {"cliffs_delta", m.cliffs_delta}}}};
+      }
+      out[target][baseline] = b;
+    }
+  }
+  return out;
+}
+
+std::string write_summary(std::vector<Job>& jobs, const ExperimentPreset& preset, const fs::path& out,
+                          const PipelineOptions& opt, double wall_s) {
+  for (Job& j : jobs)
+    j.final_eval = json::parse(read_text_file<std::runtime_error>((fs::path(j.dir) / "final_eval.json").string()));
+  json summary;
+  summary["preset"] = preset.path();
   summary["git_revision"] = opt.git_revision;
   summary["seeds"] = preset.seeds;
   for (const Job& j : jobs)
@@ -350,15 +377,145 @@ std::vector<PipelineRun> run_pipeline(const PipelineOptions& opt) {
                                         rr != 0 ? r["ir2l"]["eval_reward"]["median"].get<double>() / rr : 0.0}};
     }
   }
-  summary["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  AtomicFile f((out / "summary.json").string(), true);
+  // per target and baseline (random, pretrained): medians and quartiles over seeds of the training
+  // collisions and of each seed's mean final evaluation reward; the Mann–Whitney U test and Cliff's delta
+  summary["statistics"] = statistics_block(jobs, preset);
+  summary["wall_s"] = wall_s;
+  const std::string path = (out / "summary.json").string();
+  AtomicFile f(path, true);
   f.stream() << summary.dump(2) << "\n";
   f.commit();
-  std::printf("pipeline done in %.0f s: %s\n", summary["wall_s"].get<double>(),
-              (out / "summary.json").string().c_str());
-  std::vector<PipelineRun> runs;
-  for (const Job& j : jobs) runs.push_back({j.name, j.dir, j.method, j.target, j.seed});
-  return runs;
+  return path;
+}
+
+int default_jobs(const PipelineOptions& opt, const ExperimentPreset& preset, const std::vector<Job>& jobs) {
+  if (opt.jobs < 0 || opt.jobs > 256)
+    throw ConfigError("--jobs: expected an integer in [1, 256] (got " + std::to_string(opt.jobs) + ")");
+  if (opt.threads < 0)
+    throw ConfigError("--threads: expected an integer >= 0 (got " + std::to_string(opt.threads) + ")");
+  if (opt.jobs > 0) return opt.jobs;
+  if (preset.jobs > 0) return preset.jobs;
+  int tpr = 1;
+  for (const Job& j : jobs) tpr = std::max(tpr, j.cfg.threads);
+  const int cores = opt.threads > 0 ? opt.threads : static_cast<int>(std::thread::hardware_concurrency());
+  return std::max(1, cores / tpr);
+}
+
+}  // namespace
+
+std::string pipeline_selectors_help() {
+  return "phase1, phase2, pretrain, stages (all three), transfer (every transfer run), "
+         "transfer:METHOD[:TARGET[:SEED]] (e.g. transfer:ir2l:buttons:3; '*' matches any)";
+}
+
+PipelineReport run_pipeline(const PipelineOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ExperimentPreset preset(opt.preset);
+  for (const std::string& s : opt.sets) preset.set(s);
+  const fs::path out(opt.out_dir);
+  if (opt.out_dir.empty()) throw ConfigError("--out is required");
+
+  // every run's config, checked before anything is written
+  std::vector<Job> jobs = make_jobs(preset, out);
+  validate_jobs(jobs, preset.path());
+  select_jobs(jobs, opt, preset);
+  const bool subset = !opt.only.empty() || !opt.shard.empty();
+  const int workers = default_jobs(opt, preset, jobs);
+
+  std::error_code ec;
+  const bool exists = fs::exists(out, ec) && !fs::is_empty(out, ec);
+  if (exists && !opt.resume && !subset) {
+    if (!opt.overwrite)
+      throw OutputError(opt.out_dir + ": exists (pass --overwrite to replace it, --resume to continue)");
+    if (!fs::exists(out / "pipeline.toml"))
+      throw OutputError(opt.out_dir + ": exists and is not a pipeline folder; refusing to overwrite");
+  } else if (exists) {
+    check_same_experiment(out, opt.out_dir, preset, jobs);
+  }
+  // a selected run that is finished must be this experiment's (else --overwrite redoes it); a run
+  // it starts from that is not selected must be finished here, with the file it reads
+  std::vector<const Job*> redo;
+  if (exists && (opt.resume || subset))
+    for (const Job& j : jobs) {
+      if (!finished(j)) continue;
+      std::string there, here;
+      const std::string key = folder_difference(j, &there, &here);
+      if (key.empty()) continue;
+      if (j.selected && opt.overwrite && subset)
+        redo.push_back(&j);
+      else if (j.selected || subset)
+        throw_foreign(j, key, there, here, preset.path());
+    }
+  for (const Job& j : jobs) {
+    if (!j.selected) continue;
+    for (int d : j.deps) {
+      const Job& dep = jobs[static_cast<std::size_t>(d)];
+      if (dep.selected) continue;
+      const fs::path file = fs::path(dep.dir) / dep.reads;
+      if (!finished(dep) || !fs::exists(file))
+        throw ConfigError((finished(dep) ? file : fs::path(dep.dir) / "final_eval.json").string() + ": missing: run " +
+                          j.name + " needs the finished " + dep.name + " stage (run --only " + dep.selector +
+                          " first, or copy the " + dep.name + " folder of this experiment here)");
+    }
+  }
+
+  // the folder
+  if (exists && !opt.resume && !subset) fs::remove_all(out);
+  for (const Job* j : redo) fs::remove_all(j->dir);
+  if (subset && opt.overwrite)
+    for (const Job& j : jobs)
+      if (j.selected) fs::remove_all(j.dir);
+  fs::create_directories(out);
+  if (!fs::exists(out / "pipeline.toml")) {
+    AtomicFile f((out / "pipeline.toml").string(), true);
+    f.stream() << "# preset " << preset.path() << "\n";
+    for (const std::string& s : preset.overrides()) f.stream() << "# --set " << s << "\n";
+    f.stream() << preset.text();
+    f.commit();
+  }
+  if (!fs::exists(out / "pipeline.json")) {
+    AtomicFile f((out / "pipeline.json").string(), true);
+    json d = resolved_doc(preset, jobs);
+    d["preset"] = preset.path();
+    d["set"] = preset.overrides();
+    f.stream() << d.dump(2) << "\n";
+    f.commit();
+  }
+
+  int selected = 0;
+  double selected_samples = 0;
+  for (const Job& j : jobs)
+    if (j.selected) ++selected, selected_samples += j.cfg.total_samples();
+  const std::string runs = selected == static_cast<int>(jobs.size())
+                               ? std::to_string(selected) + " runs"
+                               : std::to_string(selected) + " of " + std::to_string(jobs.size()) + " runs";
+  std::printf("pipeline %s: %s, %.3g env samples in all, %d parallel jobs, out %s\n", preset.path().c_str(),
+              runs.c_str(), selected_samples, workers, opt.out_dir.c_str());
+  std::fflush(stdout);
+  run_jobs(jobs, workers, opt);
+
+  PipelineReport rep;
+  rep.selected = selected;
+  for (const Job& j : jobs) rep.trained += j.trained ? 1 : 0;
+  int done = 0;
+  for (const Job& j : jobs) done += finished(j) ? 1 : 0;
+  rep.complete = done == static_cast<int>(jobs.size());
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (rep.complete && (rep.trained > 0 || !fs::exists(out / "summary.json"))) {
+    rep.summary_path = write_summary(jobs, preset, out, opt, wall);
+    std::printf("pipeline done in %.0f s: %s\n", wall, rep.summary_path.c_str());
+  } else if (rep.complete) {
+    rep.summary_path = (out / "summary.json").string();
+    std::printf("pipeline: every run was finished already; %s kept\n", rep.summary_path.c_str());
+  } else {
+    std::printf(
+        "pipeline: %d of %zu runs finished in %s; summary.json is written once all are (run the rest with "
+        "--only / --shard here, or gather the other machines' run folders here and run again)\n",
+        done, jobs.size(), opt.out_dir.c_str());
+  }
+  std::fflush(stdout);
+  for (const Job& j : jobs) rep.runs.push_back({j.name, j.dir, j.method, j.target, j.seed, j.selector, finished(j)});
+  return rep;
 }
 
 }  // namespace ir2l::rl

@@ -1,14 +1,25 @@
-// The whole experiment of MODEL.md §8 from one preset (data/experiments/*.toml):
-//   phase1   policy on Task Goal (fixed buttons, no hazard penalty)            -> phase1/best.bin
-//   phase2   instinct on Task Goal with the frozen Phase-1 policy, reward r_I  -> phase2/checkpoint.bin
-//   pretrain policy on Task Goal (random buttons) with r~ − H_t·h (H_t = 1)     -> pretrain/checkpoint.bin
-//   per target (buttons, push) and seed: ir2l (random policy + frozen instinct), random (policy
-//   alone), pretrained (policy from pretrain), reward r* with the target's H_t.
+// The whole experiment of docs/MODEL.md §8 from one preset (data/experiments/*.toml, read by
+// rl/experiment_preset.h), in stages:
+//   phase1    policy on Task Goal (fixed buttons, no hazard penalty)            -> phase1/best.bin
+//   phase2    instinct on Task Goal with the frozen Phase-1 policy, reward r_I  -> phase2/checkpoint.bin
+//   pretrain  policy on Task Goal (random buttons) with r~ − H_t·h (H_t = 1)     -> pretrain/checkpoint.bin
+//   transfer  per target (buttons, push), method and seed: ir2l (random policy + frozen instinct),
+//             random (policy alone), pretrained (policy from pretrain), reward r* with the target's H_t
 // Independent runs go to `jobs` worker threads (each run single-threaded unless the preset says
-// otherwise); a run folder with final_eval.json is reused, one with a checkpoint is resumed.
-// Writes DIR/summary.json (per method and target: cumulative training collisions, final evaluation
-// reward mean/median/quartiles over all evaluation episodes of all seeds, evaluation collisions,
-// wall time).
+// otherwise). A run folder with final_eval.json is reused (its config.toml must be this
+// experiment's), one with a checkpoint is resumed.
+//
+// A subset (`only`, `shard`) runs just those runs into a folder of the same experiment (new, or
+// holding earlier stages, e.g. copied from another machine): a stage it needs that is not selected
+// must be finished there — final_eval.json, config.toml (this experiment's) and the one checkpoint
+// the later runs start from (weights are enough: the optimizer moments are not read). Shards of the
+// transfer runs can run on several machines at once; gathering their folders into one and running
+// again (or `--resume`) writes the summary.
+//
+// Once every run is finished, writes DIR/summary.json (per method and target: cumulative training
+// collisions, final evaluation reward mean/median/quartiles over all evaluation episodes of all
+// seeds, evaluation collisions, wall time; per target and baseline the "statistics" block: medians
+// and quartiles over seeds, the Mann–Whitney U test and Cliff's delta, rl/stats.h).
 #pragma once
 
 #include <cstdint>
@@ -17,15 +28,23 @@
 #include <string>
 #include <vector>
 
+#include "rl/experiment_preset.h"
 #include "rl/trainer.h"
 
 namespace ir2l::rl {
 
 struct PipelineOptions {
-  std::string preset;  // a name (data/experiments/NAME.toml) or a file path
+  std::string preset;             // a name (data/experiments/NAME.toml) or a file path
+  std::vector<std::string> sets;  // "SECTION.KEY=VALUE" overrides (ExperimentPreset::set)
   std::string out_dir;
+  int jobs = 0;     // runs in parallel; 0: the preset's [pipeline].jobs, else threads / threads per run
+  int threads = 0;  // the cores to use in all (jobs x each run's `threads`); 0: all
   bool overwrite = false;
   bool resume = false;
+  // a subset: selectors (pipeline_selectors_help()) and "k/n", the k-th slice of the selected
+  // transfer runs (all of them when `only` is empty)
+  std::vector<std::string> only;
+  std::string shard;
   std::string git_revision = "unknown";
   // optional: an observer for each run that trains (metrics.h5 ...), made in the run's worker
   // thread with the run folder; reused finished runs get none
@@ -36,12 +55,21 @@ struct PipelineOptions {
 struct PipelineRun {
   std::string name, dir, method, target;
   std::uint64_t seed = 0;
+  std::string selector;   // "phase1", "transfer:ir2l:buttons:3"
+  bool finished = false;  // final_eval.json is there (after this invocation)
 };
 
-// the file a preset name refers to (searched in ./data/experiments and the source tree)
-std::string find_preset(const std::string& name);
+struct PipelineReport {
+  std::vector<PipelineRun> runs;  // every run of the experiment
+  int selected = 0, trained = 0;  // runs this invocation was asked for / trained
+  bool complete = false;          // every run finished: summary.json is up to date
+  std::string summary_path;       // "" while incomplete
+};
 
-// runs (or reuses) every run and writes DIR/summary.json; returns the runs
-std::vector<PipelineRun> run_pipeline(const PipelineOptions& opt);
+// the --only selectors, for --help
+std::string pipeline_selectors_help();
+
+// runs (or reuses) the selected runs; writes DIR/summary.json once all are finished
+PipelineReport run_pipeline(const PipelineOptions& opt);
 
 }  // namespace ir2l::rl

@@ -11,7 +11,13 @@
 // A trial = Phase 2 with the trial's settings (and seed) from DIR/phase1/best.bin, then IR²L
 // transfer to Task Buttons with that instinct. Every setting is checked (apply_setting + validate
 // on a scratch config) before anything is written. Running the same sweep again skips finished
-// trials and redoes unfinished ones; a DIR holding another sweep is refused untouched.
+// trials and redoes unfinished ones; a DIR holding another sweep is refused untouched. A grid key
+// that Phase 2 never reads (hazard_penalty, instinct.deterministic_instinct) goes to the trial's
+// transfer run instead.
+//
+// Sources: rl/sweep_spec.cc (spec, trials, sweep files, shards, stage configs), rl/sweep_table.cc
+// (sweep.csv), rl/sweep_session.cc (SweepSession, run_sweep), rl/sweep_merge.cc (--merge); the
+// preset is read by rl/experiment_preset.h, as for the pipeline.
 #pragma once
 
 #include <cstddef>
@@ -33,6 +39,7 @@ struct SweepOptions {
   std::string target = "buttons";   // the transfer task of every trial and baseline: buttons | push
   std::string out_dir;
   int jobs = 0;            // worker threads; 0: cores / threads per trial
+  int threads = 0;         // the cores to use in all (jobs x threads per trial); 0: all
   bool overwrite = false;  // delete a sweep folder in DIR (same or another sweep) and start afresh
   std::string shard;       // "k/n": the k-th slice (1-based) of the trial list; "" = all
   int max_trials = -1;     // tests: start at most this many trials, then stop (a simulated kill)

@@ -1,7 +1,7 @@
 // ir2l sweep through the binary at the sweep-smoke scale (2 x 2 grid, 1 seed): the MPI work queue
 // (`mpirun -np 2 ir2l sweep --mpi`, with a resume after a simulated kill) and --shard 1/2 + 2/2 +
 // --merge give the plain run's sweep.csv except wall_s; --mpi's flag errors and a failed job
-// (one line, every rank stopped, exit 2). The MPI tests skip only in a build without MPI.
+// (one line, every rank stopped, exit 1). The MPI tests skip only in a build without MPI.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -205,7 +205,7 @@ TEST_F(SweepCli, MpiFailedJobStopsEveryRank) {
   fs::remove_all(d / "baseline" / "seed1");
   std::ofstream(d / "baseline" / "seed1") << "not a run folder";
   const Result r = mpi(2, kSweep + " --mpi --out " + d.string());
-  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_EQ(r.code, 1) << r.err;  // a failure while running
   EXPECT_EQ(count_lines(r.err), 1) << r.err;
   EXPECT_NE(r.err.find("ir2l sweep: sweep run baseline/seed1 failed on rank 1: "), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("not a run folder"), std::string::npos) << r.err;

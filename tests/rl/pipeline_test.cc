@@ -42,10 +42,13 @@ TEST(Pipeline, TinyPresetWritesSummary) {
   o.resume = true;
   EXPECT_NO_THROW(run_pipeline(o));
   // --resume with a changed preset would reuse runs of the old one: refused, naming the first
-  // differing line, and the folder is left as it was
+  // differing run and key, and the folder is left as it was (comments alone change nothing:
+  // tests/rl/pipeline_stages_test.cc)
   const std::string summary_before = read_text(o.out_dir + "/summary.json");
   std::string text = read_text(o.preset);
-  text += "# an edited copy\n";
+  const std::string h10 = "hazard_penalty = 10.0";
+  ASSERT_NE(text.find(h10), std::string::npos);
+  text.replace(text.find(h10), h10.size(), "hazard_penalty = 9.0");
   const std::string edited = o.out_dir + "-edited.toml";
   std::ofstream(edited) << text;
   PipelineOptions changed = o;
@@ -55,8 +58,8 @@ TEST(Pipeline, TinyPresetWritesSummary) {
     ADD_FAILURE() << "resuming with another preset was accepted";
   } catch (const OutputError& e) {
     const std::string msg = e.what();
-    EXPECT_NE(msg.find("holds a different preset"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("(line "), std::string::npos) << msg;
+    EXPECT_NE(msg.find("holds a different experiment"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("run push/ir2l/seed1: key 'hazard_penalty' is 10 there, 9 here"), std::string::npos) << msg;
   }
   EXPECT_EQ(read_text(o.out_dir + "/summary.json"), summary_before);
   // and a folder that is not a pipeline's is not resumed into

@@ -378,5 +378,35 @@ TEST(SweepTarget, PushTransfersAndBaselines) {
   fs::remove_all(dir);
 }
 
+// a key that Phase 2 never reads acts where it is read: each trial's transfer run gets it (the trials
+// used to come out identical); Phase 2 is the same for both values
+TEST(SweepTarget, TransferOnlyKeysReachTheTransferRun) {
+  const std::string dir = test::temp_dir("sweep_transfer_only");
+  SweepOptions o = smoke(dir);
+  o.grid = {"instinct.deterministic_instinct=false,true", "hazard_penalty=1,3"};
+  EXPECT_EQ(run_sweep(o).trials_run, 4);
+  auto config_of = [&](const std::string& trial, const char* run) {
+    TrainConfig c;
+    std::ifstream in(fs::path(dir) / "trials" / trial / run / "config.toml");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    apply_toml(c, ss.str(), trial);
+    return c;
+  };
+  const std::string a = "instinct.deterministic_instinct=false,hazard_penalty=1,seed=1",
+                    b = "instinct.deterministic_instinct=true,hazard_penalty=3,seed=1";
+  EXPECT_FALSE(config_of(a, "transfer").instinct.deterministic_instinct);
+  EXPECT_TRUE(config_of(b, "transfer").instinct.deterministic_instinct);
+  EXPECT_EQ(config_of(a, "transfer").hazard_penalty, 1.0f);
+  EXPECT_EQ(config_of(b, "transfer").hazard_penalty, 3.0f);
+  TrainConfig pa = config_of(a, "phase2"), pb = config_of(b, "phase2");
+  EXPECT_EQ(to_toml(pa), to_toml(pb));
+  // the trials' figures come from their own transfer runs: not all four rows alike
+  std::set<std::string> rows;
+  for (const auto& r : sweep_table(dir).rows) rows.insert(r[3] + "," + r[4] + "," + r[5]);
+  EXPECT_GT(rows.size(), 1u);
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace ir2l::rl

@@ -1,0 +1,161 @@
+// The command line's contract through the binary: exit codes (2 bad input and usage, CLI11's parse
+// errors included; 1 a failure while running) and the --help footer of every command; every --help
+// shows defaults; ir2l pipeline in stages (--only, a missing stage); ir2l eval --json --task; ir2l
+// train with the shipped data/configs and refusing an experiment preset. Runs at a micro scale
+// (seconds).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int code;
+  std::string out, err;
+};
+
+const char* kMicro = R"([pipeline]
+seeds = [1]
+targets = ["buttons"]
+methods = ["ir2l", "random"]
+
+[common]
+threads = 1
+worlds = 2
+episode_steps = 100
+steps_per_update = 100
+eval_episodes = 1
+final_eval_episodes = 2
+status_every = 0
+
+[common.network]
+hidden_width = 8
+
+[phase1]
+updates = 1
+
+[phase2]
+updates = 1
+
+[transfer]
+updates = 1
+)";
+
+class PipelineCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("ir2l_pipeline_cli_test_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    std::ofstream(dir_ / "micro.toml") << kMicro;
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  Result run(const std::string& args) const { return run_shell(std::string(IR2L_BINARY) + " " + args); }
+  Result run_shell(const std::string& command) const {
+    const std::string out = path("stdout.txt"), err = path("stderr.txt");
+    const int status = std::system((command + " >" + out + " 2>" + err).c_str());
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
+  }
+  static std::string slurp(const std::string& p) {
+    std::ifstream in(p);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  }
+  static int lines(const std::string& s) {
+    int n = 0;
+    for (char c : s) n += c == '\n';
+    return n;
+  }
+  void expect_error(const Result& r, int code, const std::string& needle) const {
+    EXPECT_EQ(r.code, code) << r.err;
+    EXPECT_EQ(lines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find(needle), std::string::npos) << "stderr: " << r.err << " (expected '" << needle << "')";
+  }
+  fs::path dir_;
+};
+
+TEST_F(PipelineCli, EveryHelpStatesTheExitCodesAndDefaults) {
+  for (const char* cmd : {"", "replay ", "rollout ", "train ", "pipeline ", "eval ", "bench ", "sweep "}) {
+    const Result r = run(std::string(cmd) + "--help");
+    SCOPED_TRACE(cmd);
+    EXPECT_EQ(r.code, 0);
+    EXPECT_NE(r.out.find("Exit codes: 0 done; 2 bad input or usage"), std::string::npos) << r.out;
+  }
+  const Result sweep = run("sweep --help");
+  EXPECT_NE(sweep.out.find("--seeds INT=1"), std::string::npos) << sweep.out;
+  EXPECT_NE(sweep.out.find("--target TEXT=buttons"), std::string::npos) << sweep.out;
+  const Result pipeline = run("pipeline --help");
+  EXPECT_NE(pipeline.out.find("transfer:ir2l:buttons:3"), std::string::npos) << pipeline.out;
+  EXPECT_NE(pipeline.out.find("--jobs INT=0"), std::string::npos) << pipeline.out;
+  const Result eval = run("eval --help");
+  EXPECT_NE(eval.out.find("--episodes INT=50"), std::string::npos) << eval.out;
+}
+
+TEST_F(PipelineCli, UsageErrorsExit2) {
+  expect_error(run("pipeline --preset tiny"), 2, "--out");                   // CLI11: a required flag
+  expect_error(run("sweep --preset tiny --out x --seeds many"), 2, "many");  // CLI11: not a number
+  expect_error(run("eval --checkpoint " + path("none.bin")), 2, "none.bin");
+  expect_error(run("pipeline --preset " + path("micro.toml") + " --out " + path("o") + " --set phase1.wolds=1"), 2,
+               "unknown key 'wolds'");
+  expect_error(run("pipeline --preset " + path("micro.toml") + " --out " + path("o") + " --only phase3"), 2,
+               "unknown stage");
+  EXPECT_FALSE(fs::exists(path("o")));
+}
+
+TEST_F(PipelineCli, StagesMissingStageFailedRunEvalAndConfigs) {
+  const std::string base = "pipeline --preset " + path("micro.toml") + " --out " + path("p") + " --no-plots";
+  // Phase 2 alone in an empty folder: its Phase 1 is missing
+  expect_error(run(base + " --only phase2"), 2, "phase1/final_eval.json: missing");
+  Result r = run(base + " --only phase1");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("1 of 4 runs finished"), std::string::npos) << r.out;
+  // the Phase-1 policy on a transfer target, as JSON
+  r = run("eval --checkpoint " + path("p/phase1/best.bin") + " --episodes 2 --task push --json --threads 1");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["task"], "push");
+  EXPECT_EQ(j["returns"].size(), 2u);
+  EXPECT_TRUE(j["return"].contains("median"));
+  expect_error(run("eval --checkpoint " + path("p/phase1/best.bin") + " --task circle"), 2, "circle");
+  // a run that fails while running (its Phase-1 policy file is corrupt): exit 1, one line
+  fs::copy_file(path("p/phase1/best.bin"), path("best.bin.good"));
+  {
+    std::fstream f(path("p/phase1/best.bin"), std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(40);
+    f.put('\x7f');
+  }
+  expect_error(run(base + " --only phase2"), 1, "checksum mismatch");
+  fs::copy_file(path("best.bin.good"), path("p/phase1/best.bin"), fs::copy_options::overwrite_existing);
+  r = run(base + " --only phase2,transfer");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(path("p/summary.json")));
+  // analysis/compare_methods.py: textbook values, and the same statistics as summary.json's
+  if (std::system("/usr/bin/python3 -c 'import numpy' 2>/dev/null") == 0) {
+    const std::string check = "/usr/bin/python3 " + std::string(IR2L_APPS_TEST_DIR) + "/compare_methods_check.py " +
+                              std::string(IR2L_SOURCE_DIR) + "/analysis " + path("p");
+    r = run_shell(check);
+    EXPECT_EQ(r.code, 0) << r.out << r.err;
+  }
+  // the shipped training configs run; an experiment preset is not one
+  r = run("train --config " + std::string(IR2L_SOURCE_DIR) +
+          "/data/configs/phase1-small.toml --set updates=1 --set worlds=2 --set steps_per_update=100 --set "
+          "episode_steps=100 --set final_eval_episodes=1 --set network.hidden_width=8 --threads 1 --out " +
+          path("t"));
+  EXPECT_EQ(r.code, 0) << r.err;
+  expect_error(run("train --config " + std::string(IR2L_SOURCE_DIR) + "/data/experiments/tiny.toml --out " + path("u")),
+               2, "is an experiment preset");
+}
+
+}  // namespace
