@@ -5,6 +5,7 @@
 #include <xmmintrin.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "common/aligned.h"
 #include "kernels/bf16_gemm_hw.h"
@@ -146,6 +147,17 @@ void pack_b(const GemmArgs& g, int k0, int kc, int n0, int cols, float* bp) {
 // around the emulation's K loop only (the epilogue's tanh runs in the caller's mode, as on AMX)
 constexpr unsigned kFtzDaz = 0x8040u;
 
+// one multiply-add of the micro-kernel. The portable scalar build has no FMA instruction: its FP32
+// path multiplies and adds, and its BF16 path calls std::fma, since the defined order is fused (a
+// product of BF16 numbers is exact, but one below FLT_MIN is flushed before an unfused add)
+template <bool kBf16>
+inline V fma_step(V a, V b, V c) {
+#if defined(IR2L_KERNELS_SCALAR)
+  if constexpr (kBf16) return std::fma(a, b, c);
+#endif
+  return vfma(a, b, c);
+}
+
 // C block [rows][cols] (rows <= MR, cols <= NR) from packed ap [kc][MR], bp [kc][NR]
 // bias: per row (bias[r]); bias_cols: per column (bias_cols[c]); at most one is set
 // kBf16: ap and bp hold BF16-rounded values; the K loop runs with FTZ and DAZ, and the last K block
@@ -193,7 +205,7 @@ inline void micro_kernel(int kc, const float* __restrict ap, const float* __rest
     for (int r = 0; r < kMR; ++r) {
       const V a = vset1(ap[k * kMR + r]);
 #pragma GCC unroll 8
-      for (int v = 0; v < kNV; ++v) acc[r][v] = vfma(a, b[v], acc[r][v]);
+      for (int v = 0; v < kNV; ++v) acc[r][v] = fma_step<kBf16>(a, b[v], acc[r][v]);
     }
   }
   if constexpr (kBf16) {
