@@ -19,6 +19,7 @@
 #include <cstring>
 
 #include "common/aligned.h"
+#include "kernels/peak.h"
 #include "kernels/simd_tanh.h"
 #endif
 
@@ -347,21 +348,7 @@ double probe_once(Bf16Path path, int threads, long iters) {
 
 double bf16_unit_peak_gflops(Bf16Path path, int threads, double seconds, int repeats) {
   if (path == Bf16Path::kEmulated || !bf16_path_available(path) || threads < 1 || repeats < 1) return 0.0;
-  long iters = 1 << 12;
-  for (;;) {  // calibrate to about `seconds` per run
-    const auto t0 = std::chrono::steady_clock::now();
-    probe_once(path, threads, iters);
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (s > 0.02) {
-      iters = static_cast<long>(static_cast<double>(iters) * seconds / s) + 1;
-      break;
-    }
-    iters *= 4;
-  }
-  std::vector<double> g;
-  for (int r = 0; r < repeats; ++r) g.push_back(probe_once(path, threads, iters));
-  std::sort(g.begin(), g.end());
-  return g[g.size() / 2];
+  return calibrated_median([&](long iters) { return probe_once(path, threads, iters); }, 1 << 12, seconds, repeats);
 }
 
 bool bf16_avx512bf16_available() { return cpu().avx512bf16; }

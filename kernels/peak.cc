@@ -82,15 +82,12 @@ PeakResult measure_fma_peak_cpu(double seconds, int repeats) {
   return p;
 }
 
-PeakResult measure_fma_peak(int threads, double seconds, int repeats) {
-  require_positive(threads, "measure_fma_peak", "threads");
-  require_positive(repeats, "measure_fma_peak", "repeats");
-  // calibrate on one thread
-  long iters = 1 << 20;
+double calibrated_median(const std::function<double(long)>& run, long start_iters, double seconds, int repeats) {
+  require_positive(repeats, "calibrated_median", "repeats");
+  long iters = std::max(1L, start_iters);
   for (;;) {
     const auto t0 = std::chrono::steady_clock::now();
-    volatile float r = fma_chains(iters, 1.0f);
-    (void)r;
+    run(iters);
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (s > 0.02) {
       iters = static_cast<long>(static_cast<double>(iters) * seconds / s) + 1;
@@ -99,11 +96,17 @@ PeakResult measure_fma_peak(int threads, double seconds, int repeats) {
     iters *= 4;
   }
   std::vector<double> g;
-  for (int r = 0; r < repeats; ++r) g.push_back(run_once(threads, iters));
+  for (int r = 0; r < repeats; ++r) g.push_back(run(iters));
   std::sort(g.begin(), g.end());
+  return g[g.size() / 2];
+}
+
+PeakResult measure_fma_peak(int threads, double seconds, int repeats) {
+  require_positive(threads, "measure_fma_peak", "threads");
+  require_positive(repeats, "measure_fma_peak", "repeats");
   PeakResult p;
   p.threads = threads;
-  p.gflops = g[g.size() / 2];
+  p.gflops = calibrated_median([&](long iters) { return run_once(threads, iters); }, 1 << 20, seconds, repeats);
   p.gflops_per_thread = p.gflops / threads;
   return p;
 }

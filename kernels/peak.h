@@ -3,6 +3,8 @@
 // clock they run at, not a datasheet number.
 #pragma once
 
+#include <functional>
+
 namespace ir2l::kernels {
 
 struct PeakResult {
@@ -17,6 +19,10 @@ PeakResult measure_fma_peak(int threads, double seconds = 0.2, int repeats = 5);
 // the same on the calling thread only, timed with its CPU clock (CLOCK_THREAD_CPUTIME_ID): robust to
 // other processes time-sharing the core, so it is the reference for single-thread CPU-time figures
 PeakResult measure_fma_peak_cpu(double seconds = 0.2, int repeats = 5);
+
+// the median of `repeats` calls of run(iters) (each returns its own rate), iters grown from
+// `start_iters` until one call takes about `seconds` of wall time (the probes of the units' peaks)
+double calibrated_median(const std::function<double(long)>& run, long start_iters, double seconds, int repeats);
 
 // CPU time of the calling thread in seconds (CLOCK_THREAD_CPUTIME_ID)
 double thread_cpu_seconds();

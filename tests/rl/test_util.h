@@ -6,6 +6,9 @@
 #include <filesystem>
 #include <string>
 
+#include <cstring>
+
+#include "rl/actor_critic.h"
 #include "rl/train_config.h"
 
 namespace ir2l::rl::test {
@@ -22,6 +25,13 @@ inline TrainConfig tiny_config() {
   c.final_eval_episodes = 2;
   c.status_every = 0;
   return c;
+}
+
+// both towers' parameters bit for bit
+inline bool same_params(const ActorCritic& a, const ActorCritic& b) {
+  return a.actor.params.size() == b.actor.params.size() && a.critic.params.size() == b.critic.params.size() &&
+         std::memcmp(a.actor.params.data(), b.actor.params.data(), a.actor.params.size() * sizeof(float)) == 0 &&
+         std::memcmp(a.critic.params.data(), b.critic.params.data(), a.critic.params.size() * sizeof(float)) == 0;
 }
 
 inline std::string temp_dir(const std::string& name) {

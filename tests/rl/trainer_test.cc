@@ -18,11 +18,7 @@
 namespace ir2l::rl {
 namespace {
 
-bool same_params(const ActorCritic& a, const ActorCritic& b) {
-  return a.actor.params.size() == b.actor.params.size() &&
-         std::memcmp(a.actor.params.data(), b.actor.params.data(), a.actor.params.size() * sizeof(float)) == 0 &&
-         std::memcmp(a.critic.params.data(), b.critic.params.data(), a.critic.params.size() * sizeof(float)) == 0;
-}
+using test::same_params;
 
 TEST(Trainer, PpoLearnsTaskGoalWithoutHazards) {
   TrainConfig c;
