@@ -11,6 +11,9 @@
 #include "apps/pipeline_plots.h"
 #include "apps/run_recorder.h"
 #include "rl/pipeline.h"
+#if IR2L_HAVE_MPI
+#include "apps/sweep_mpi.h"
+#endif
 
 namespace ir2l::apps {
 namespace {
@@ -19,6 +22,7 @@ struct PipelineArgs {
   rl::PipelineOptions opt;
   int record_every = 0, record_worlds = 0;
   bool plots = true;
+  bool mpi = false;
 };
 
 void run(PipelineArgs& a) {
@@ -29,7 +33,17 @@ void run(PipelineArgs& a) {
   a.opt.git_revision = IR2L_GIT_REVISION;
   const RecordOptions rec{a.record_every, a.record_worlds, IR2L_GIT_REVISION};
   a.opt.observer_factory = [rec](const std::string&) { return std::make_unique<RunRecorder>(rec); };
-  const rl::PipelineReport rep = rl::run_pipeline(a.opt);
+  rl::PipelineReport rep;
+  if (a.mpi) {
+#if IR2L_HAVE_MPI
+    if (!run_pipeline_mpi(a.opt, &rep)) return;  // ranks other than 0: done
+#else
+    throw std::invalid_argument(
+        "--mpi: this ir2l was built without MPI (install libopenmpi-dev, reconfigure with -DIR2L_MPI=ON)");
+#endif
+  } else {
+    rep = rl::run_pipeline(a.opt);
+  }
   if (!rep.complete) return;  // the figures need every run
   // Figure 8: the first IR2L seed of each target (after training: no run's result depends on it)
   std::vector<std::string> targets;
@@ -89,6 +103,9 @@ void add_pipeline_command(CLI::App& app) {
   cmd->add_option("--record-worlds", args->record_worlds, "Worlds recorded per rollout (0: all)")
       ->capture_default_str();
   cmd->add_flag("!--no-plots", args->plots, "Do not draw DIR/plots/*.png at the end");
+  cmd->add_flag("--mpi", args->mpi,
+                "Run the selected runs as an MPI work queue under mpirun/srun (rank 0 hands them out, each run "
+                "after the ones it starts from; the queue of ir2l sweep --mpi, docs/SWEEPS.md)");
   cmd->callback([args] { run_command("pipeline", [&] { run(*args); }); });
 }
 

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
+#include <mutex>
 #include <thread>
 
 #include "common/atomic_file.h"
@@ -22,7 +23,7 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 namespace {
 
-struct Job {
+struct RunJob {
   std::string name, dir, selector;
   TrainConfig cfg;
   std::vector<int> deps;
@@ -44,14 +45,14 @@ const std::vector<std::string>& ignored_keys() {
 
 // every run of the experiment, in the order the pool starts them: the stages, then the transfer
 // runs (seed-major; interleaved methods let random runs fill workers while the stages finish)
-std::vector<Job> make_jobs(const ExperimentPreset& preset, const fs::path& out) {
-  std::vector<Job> jobs;
-  auto add = [&](Job j) {
+std::vector<RunJob> make_jobs(const ExperimentPreset& preset, const fs::path& out) {
+  std::vector<RunJob> jobs;
+  auto add = [&](RunJob j) {
     jobs.push_back(std::move(j));
     return static_cast<int>(jobs.size() - 1);
   };
   auto stage = [&](const char* name, TrainConfig cfg, const char* reads) {
-    Job j;
+    RunJob j;
     j.name = j.selector = name;
     j.dir = (out / name).string();
     j.cfg = std::move(cfg);
@@ -62,7 +63,7 @@ std::vector<Job> make_jobs(const ExperimentPreset& preset, const fs::path& out) 
   if (preset.has_method("ir2l")) phase1 = add(stage("phase1", preset.phase1(), "best.bin"));
   if (preset.has_method("pretrained")) pretrain = add(stage("pretrain", preset.pretrain(), "checkpoint.bin"));
   if (preset.has_method("ir2l")) {
-    Job j =
+    RunJob j =
         stage("phase2", preset.phase2((out / "phase1" / "best.bin").string(), preset.stage_seed + 1), "checkpoint.bin");
     j.deps = {phase1};
     phase2 = add(std::move(j));
@@ -70,7 +71,7 @@ std::vector<Job> make_jobs(const ExperimentPreset& preset, const fs::path& out) 
   for (std::uint64_t seed : preset.seeds)
     for (const std::string& target : preset.targets)
       for (const std::string& method : preset.methods) {
-        Job j;
+        RunJob j;
         j.method = method;
         j.target = target;
         j.seed = seed;
@@ -91,8 +92,8 @@ std::vector<Job> make_jobs(const ExperimentPreset& preset, const fs::path& out) 
 }
 
 // checks every run's config before anything is written (checkpoints of stages may not exist yet)
-void validate_jobs(std::vector<Job>& jobs, const std::string& preset_path) {
-  for (Job& j : jobs) {
+void validate_jobs(std::vector<RunJob>& jobs, const std::string& preset_path) {
+  for (RunJob& j : jobs) {
     TrainConfig c = j.cfg;
     if (!j.deps.empty()) {
       if (c.trains_instinct())
@@ -109,10 +110,10 @@ void validate_jobs(std::vector<Job>& jobs, const std::string& preset_path) {
 }
 
 // --only selectors and --shard: marks the selected jobs
-void select_jobs(std::vector<Job>& jobs, const PipelineOptions& opt, const ExperimentPreset& preset) {
+void select_jobs(std::vector<RunJob>& jobs, const PipelineOptions& opt, const ExperimentPreset& preset) {
   const bool all = opt.only.empty() && opt.shard.empty();
   if (all) {
-    for (Job& j : jobs) j.selected = true;
+    for (RunJob& j : jobs) j.selected = true;
     return;
   }
   std::vector<std::string> selectors;
@@ -132,7 +133,7 @@ void select_jobs(std::vector<Job>& jobs, const PipelineOptions& opt, const Exper
     bool matched = false;
     if (head == "phase1" || head == "phase2" || head == "pretrain" || head == "stages") {
       if (parts.size() != 1) throw ConfigError("--only '" + s + "': a stage takes no ':' parts");
-      for (Job& j : jobs)
+      for (RunJob& j : jobs)
         if (j.method.empty() && (head == "stages" || j.name == head)) j.selected = matched = true;
     } else if (head == "transfer") {
       if (parts.size() > 4) throw ConfigError("--only '" + s + "': expected transfer[:METHOD[:TARGET[:SEED]]]");
@@ -141,7 +142,7 @@ void select_jobs(std::vector<Job>& jobs, const PipelineOptions& opt, const Exper
       };
       for (std::size_t i = 1; i < parts.size(); ++i)
         if (parts[i].empty()) throw ConfigError("--only '" + s + "': empty part");
-      for (Job& j : jobs)
+      for (RunJob& j : jobs)
         if (!j.method.empty() && fits(1, j.method) && fits(2, j.target) && fits(3, std::to_string(j.seed)))
           j.selected = matched = true;
     } else {
@@ -160,16 +161,16 @@ void select_jobs(std::vector<Job>& jobs, const PipelineOptions& opt, const Exper
   if (!opt.shard.empty()) {
     const auto [k, n] = parse_shard(opt.shard);
     int i = 0;
-    for (Job& j : jobs)
+    for (RunJob& j : jobs)
       if (j.selected && !j.method.empty()) j.selected = (i++ % n) == k - 1;
     if (i == 0) throw ConfigError("--shard " + opt.shard + ": the selection holds no transfer run to shard");
   }
 }
 
-bool finished(const Job& j) { return fs::exists(fs::path(j.dir) / "final_eval.json"); }
+bool finished(const RunJob& j) { return fs::exists(fs::path(j.dir) / "final_eval.json"); }
 
 // a run folder's config against the experiment's: the first differing key, "" if none
-std::string folder_difference(const Job& j, std::string* there, std::string* here) {
+std::string folder_difference(const RunJob& j, std::string* there, std::string* here) {
   const fs::path p = fs::path(j.dir) / "config.toml";
   if (!fs::exists(p)) return "(no config.toml)";
   TrainConfig stored;
@@ -182,8 +183,8 @@ std::string folder_difference(const Job& j, std::string* there, std::string* her
   return first_config_difference(stored, j.cfg, ignored_keys(), there, here);
 }
 
-[[noreturn]] void throw_foreign(const Job& j, const std::string& key, const std::string& there, const std::string& here,
-                                const std::string& preset_path) {
+[[noreturn]] void throw_foreign(const RunJob& j, const std::string& key, const std::string& there,
+                                const std::string& here, const std::string& preset_path) {
   const std::string file = (fs::path(j.dir) / "config.toml").string();
   if (key.front() == '(')
     throw ConfigError(file + ": " + (key == "(no config.toml)" ? "missing" : "unreadable: " + there) + " (run " +
@@ -193,10 +194,10 @@ std::string folder_difference(const Job& j, std::string* there, std::string* her
 }
 
 // the resolved experiment: [pipeline] keys and every run's resolved config (pipeline.json)
-json resolved_doc(const ExperimentPreset& p, const std::vector<Job>& jobs) {
+json resolved_doc(const ExperimentPreset& p, const std::vector<RunJob>& jobs) {
   json d;
   d["pipeline"] = {{"seeds", p.seeds}, {"stage_seed", p.stage_seed}, {"targets", p.targets}, {"methods", p.methods}};
-  for (const Job& j : jobs) {
+  for (const RunJob& j : jobs) {
     json r = json::object();
     for (const auto& [k, v] : config_values(j.cfg)) r[k] = v;
     d["runs"][j.name] = r;
@@ -207,7 +208,7 @@ json resolved_doc(const ExperimentPreset& p, const std::vector<Job>& jobs) {
 // --resume and subsets continue only the experiment the folder holds: the resolved configuration
 // (not the preset's text: comments, jobs and threads may differ) must be the same
 void check_same_experiment(const fs::path& out, const std::string& out_dir, const ExperimentPreset& preset,
-                           const std::vector<Job>& jobs) {
+                           const std::vector<RunJob>& jobs) {
   const fs::path stored_toml = out / "pipeline.toml", stored_json = out / "pipeline.json";
   if (!fs::exists(stored_toml) && !fs::exists(stored_json))
     throw OutputError(out_dir + ": is not a pipeline folder (no pipeline.toml); refusing to continue in it");
@@ -234,7 +235,7 @@ void check_same_experiment(const fs::path& out, const std::string& out_dir, cons
     if (old["pipeline"].value(k, json()) != now["pipeline"][k])
       refuse("key 'pipeline." + std::string(k) + "' is " + old["pipeline"].value(k, json()).dump() + " there, " +
              now["pipeline"][k].dump() + " here");
-  for (const Job& j : jobs) {
+  for (const RunJob& j : jobs) {
     const json& o = old["runs"].value(j.name, json::object());
     for (const auto& [k, v] : config_values(j.cfg)) {
       if (std::find(ignored_keys().begin(), ignored_keys().end(), k) != ignored_keys().end()) continue;
@@ -242,42 +243,6 @@ void check_same_experiment(const fs::path& out, const std::string& out_dir, cons
       if (there != v) refuse("run " + j.name + ": key '" + k + "' is " + there + " there, " + v + " here");
     }
   }
-}
-
-void run_jobs(std::vector<Job>& jobs, int workers, const PipelineOptions& opt) {
-  const auto t0 = std::chrono::steady_clock::now();
-  std::vector<int> index(jobs.size(), -1);  // job -> pool entry
-  std::vector<double> samples;
-  for (std::size_t i = 0; i < jobs.size(); ++i)
-    if (jobs[i].selected) {
-      index[i] = static_cast<int>(samples.size());
-      samples.push_back(jobs[i].cfg.total_samples());
-    }
-  OverallProgress progress(std::move(samples));
-  std::vector<PoolJob> pool;
-  for (std::size_t i = 0; i < jobs.size(); ++i) {
-    Job& j = jobs[i];
-    if (!j.selected) continue;
-    std::vector<int> deps;
-    for (int d : j.deps)
-      if (index[static_cast<std::size_t>(d)] >= 0) deps.push_back(index[static_cast<std::size_t>(d)]);
-    const int k = index[i];
-    pool.push_back({j.name,
-                    deps,
-                    [&j, &opt, &progress, k, t0] {
-                      std::unique_ptr<TrainObserver> observer;
-                      if (opt.observer_factory && !finished(j)) observer = opt.observer_factory(j.dir);
-                      const bool reused = train_or_resume(j.cfg, j.dir, j.name, opt.git_revision, observer.get());
-                      j.trained = !reused;
-                      if (reused) std::printf("[%s] reusing the finished run in %s\n", j.name.c_str(), j.dir.c_str());
-                      const double elapsed =
-                          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-                      std::printf("[pipeline] %s\n", progress.done(k, j.name, !reused, elapsed).c_str());
-                      std::fflush(stdout);
-                    },
-                    {}});
-  }
-  run_job_pool(pool, workers, "run");
 }
 
 json stats(const std::vector<double>& v) {
@@ -299,11 +264,11 @@ json over_seeds(const std::vector<double>& v) {
 }
 
 // per target and baseline: IR²L against the baseline over seeds (rl/stats.h)
-json statistics_block(const std::vector<Job>& jobs, const ExperimentPreset& preset) {
+json statistics_block(const std::vector<RunJob>& jobs, const ExperimentPreset& preset) {
   json out = json::object();
   auto per_seed = [&](const std::string& method, const std::string& target, bool collisions) {
     std::vector<double> v;
-    for (const Job& j : jobs)
+    for (const RunJob& j : jobs)
       if (j.method == method && j.target == target)
         v.push_back(collisions ? j.final_eval["training_collisions"].get<double>()
                                : j.final_eval["mean_return"].get<double>());
@@ -329,15 +294,15 @@ json statistics_block(const std::vector<Job>& jobs, const ExperimentPreset& pres
   return out;
 }
 
-std::string write_summary(std::vector<Job>& jobs, const ExperimentPreset& preset, const fs::path& out,
+std::string write_summary(std::vector<RunJob>& jobs, const ExperimentPreset& preset, const fs::path& out,
                           const PipelineOptions& opt, double wall_s) {
-  for (Job& j : jobs)
+  for (RunJob& j : jobs)
     j.final_eval = json::parse(read_text_file<std::runtime_error>((fs::path(j.dir) / "final_eval.json").string()));
   json summary;
   summary["preset"] = preset.path();
   summary["git_revision"] = opt.git_revision;
   summary["seeds"] = preset.seeds;
-  for (const Job& j : jobs)
+  for (const RunJob& j : jobs)
     if (j.method.empty())
       summary["stages"][j.name] = {{"final_eval_mean_return", j.final_eval["mean_return"]},
                                    {"final_eval_median_return", j.final_eval["median_return"]},
@@ -348,7 +313,7 @@ std::string write_summary(std::vector<Job>& jobs, const ExperimentPreset& preset
   for (const std::string& target : preset.targets) {
     for (const std::string& method : preset.methods) {
       std::vector<double> coll, ret, cost, wall, seed_medians;
-      for (const Job& j : jobs) {
+      for (const RunJob& j : jobs) {
         if (j.method != method || j.target != target) continue;
         coll.push_back(j.final_eval["training_collisions"].get<double>());
         wall.push_back(j.final_eval["wall_s"].get<double>());
@@ -388,7 +353,7 @@ std::string write_summary(std::vector<Job>& jobs, const ExperimentPreset& preset
   return path;
 }
 
-int default_jobs(const PipelineOptions& opt, const ExperimentPreset& preset, const std::vector<Job>& jobs) {
+int default_jobs(const PipelineOptions& opt, const ExperimentPreset& preset, const std::vector<RunJob>& jobs) {
   if (opt.jobs < 0 || opt.jobs > 256)
     throw ConfigError("--jobs: expected an integer in [1, 256] (got " + std::to_string(opt.jobs) + ")");
   if (opt.threads < 0)
@@ -396,7 +361,7 @@ int default_jobs(const PipelineOptions& opt, const ExperimentPreset& preset, con
   if (opt.jobs > 0) return opt.jobs;
   if (preset.jobs > 0) return preset.jobs;
   int tpr = 1;
-  for (const Job& j : jobs) tpr = std::max(tpr, j.cfg.threads);
+  for (const RunJob& j : jobs) tpr = std::max(tpr, j.cfg.threads);
   const int cores = opt.threads > 0 ? opt.threads : static_cast<int>(std::thread::hardware_concurrency());
   return std::max(1, cores / tpr);
 }
@@ -408,48 +373,107 @@ std::string pipeline_selectors_help() {
          "transfer:METHOD[:TARGET[:SEED]] (e.g. transfer:ir2l:buttons:3; '*' matches any)";
 }
 
-PipelineReport run_pipeline(const PipelineOptions& opt) {
-  const auto t0 = std::chrono::steady_clock::now();
-  ExperimentPreset preset(opt.preset);
-  for (const std::string& s : opt.sets) preset.set(s);
-  const fs::path out(opt.out_dir);
+struct PipelineSession::Impl {
+  PipelineOptions opt;
+  ExperimentPreset preset;
+  fs::path out;
+  std::vector<RunJob> jobs;  // every run of the experiment
+  std::vector<int> index;    // the selected runs (PipelineSession::jobs() order) -> jobs
+  std::vector<PipelineSession::Job> queue;
+  bool subset = false;
+  int workers = 1;
+  std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
+  std::mutex mu;
+  explicit Impl(const PipelineOptions& o) : opt(o), preset(o.preset), out(o.out_dir) {}
+  RunJob& job(const std::string& name) {
+    for (int k : index)
+      if (jobs[static_cast<std::size_t>(k)].name == name) return jobs[static_cast<std::size_t>(k)];
+    throw ConfigError("pipeline: no run '" + name + "' selected in this pipeline");
+  }
+};
+
+PipelineSession::PipelineSession(const PipelineOptions& opt) : impl_(std::make_unique<Impl>(opt)) {
+  Impl& s = *impl_;
+  for (const std::string& kv : opt.sets) s.preset.set(kv);
   if (opt.out_dir.empty()) throw ConfigError("--out is required");
-
   // every run's config, checked before anything is written
-  std::vector<Job> jobs = make_jobs(preset, out);
-  validate_jobs(jobs, preset.path());
-  select_jobs(jobs, opt, preset);
-  const bool subset = !opt.only.empty() || !opt.shard.empty();
-  const int workers = default_jobs(opt, preset, jobs);
+  s.jobs = make_jobs(s.preset, s.out);
+  validate_jobs(s.jobs, s.preset.path());
+  select_jobs(s.jobs, opt, s.preset);
+  s.subset = !opt.only.empty() || !opt.shard.empty();
+  s.workers = default_jobs(opt, s.preset, s.jobs);
+  std::vector<int> pos(s.jobs.size(), -1);
+  for (std::size_t i = 0; i < s.jobs.size(); ++i) {
+    const RunJob& j = s.jobs[i];
+    if (!j.selected) continue;
+    pos[i] = static_cast<int>(s.queue.size());
+    PipelineSession::Job q{j.name, {}};
+    for (int d : j.deps)
+      if (pos[static_cast<std::size_t>(d)] >= 0) q.deps.push_back(pos[static_cast<std::size_t>(d)]);
+    s.index.push_back(static_cast<int>(i));
+    s.queue.push_back(std::move(q));
+  }
+}
 
+PipelineSession::~PipelineSession() = default;
+
+int PipelineSession::workers() const { return impl_->workers; }
+
+int PipelineSession::threads_per_run() const {
+  int t = 1;
+  for (const RunJob& j : impl_->jobs) t = std::max(t, j.cfg.threads);
+  return t;
+}
+
+const std::vector<PipelineSession::Job>& PipelineSession::jobs() const { return impl_->queue; }
+
+double PipelineSession::job_samples(const std::string& name) const { return impl_->job(name).cfg.total_samples(); }
+
+bool PipelineSession::run_job(const std::string& name) const {
+  Impl& s = *impl_;
+  const RunJob& j = s.job(name);
+  std::unique_ptr<TrainObserver> observer;
+  if (s.opt.observer_factory && !finished(j)) observer = s.opt.observer_factory(j.dir);
+  const bool reused = train_or_resume(j.cfg, j.dir, j.name, s.opt.git_revision, observer.get());
+  if (reused) std::printf("[%s] reusing the finished run in %s\n", j.name.c_str(), j.dir.c_str());
+  return reused;
+}
+
+void PipelineSession::job_done(const std::string& name, bool trained) {
+  std::lock_guard<std::mutex> lock(impl_->mu);
+  impl_->job(name).trained = trained;
+}
+
+void PipelineSession::prepare(const std::string& workers) {
+  Impl& s = *impl_;
   std::error_code ec;
-  const bool exists = fs::exists(out, ec) && !fs::is_empty(out, ec);
-  if (exists && !opt.resume && !subset) {
-    if (!opt.overwrite)
-      throw OutputError(opt.out_dir + ": exists (pass --overwrite to replace it, --resume to continue)");
-    if (!fs::exists(out / "pipeline.toml"))
-      throw OutputError(opt.out_dir + ": exists and is not a pipeline folder; refusing to overwrite");
+  const bool exists = fs::exists(s.out, ec) && !fs::is_empty(s.out, ec);
+  if (exists && !s.opt.resume && !s.subset) {
+    if (!s.opt.overwrite)
+      throw OutputError(s.opt.out_dir + ": exists (pass --overwrite to replace it, --resume to continue)");
+    if (!fs::exists(s.out / "pipeline.toml"))
+      throw OutputError(s.opt.out_dir + ": exists and is not a pipeline folder; refusing to overwrite");
   } else if (exists) {
-    check_same_experiment(out, opt.out_dir, preset, jobs);
+    check_same_experiment(s.out, s.opt.out_dir, s.preset, s.jobs);
   }
   // a selected run that is finished must be this experiment's (else --overwrite redoes it); a run
   // it starts from that is not selected must be finished here, with the file it reads
-  std::vector<const Job*> redo;
-  if (exists && (opt.resume || subset))
-    for (const Job& j : jobs) {
+  std::vector<const RunJob*> redo;
+  if (exists && (s.opt.resume || s.subset))
+    for (const RunJob& j : s.jobs) {
       if (!finished(j)) continue;
       std::string there, here;
       const std::string key = folder_difference(j, &there, &here);
       if (key.empty()) continue;
-      if (j.selected && opt.overwrite && subset)
+      if (j.selected && s.opt.overwrite && s.subset)
         redo.push_back(&j);
-      else if (j.selected || subset)
-        throw_foreign(j, key, there, here, preset.path());
+      else if (j.selected || s.subset)
+        throw_foreign(j, key, there, here, s.preset.path());
     }
-  for (const Job& j : jobs) {
+  for (const RunJob& j : s.jobs) {
     if (!j.selected) continue;
     for (int d : j.deps) {
-      const Job& dep = jobs[static_cast<std::size_t>(d)];
+      const RunJob& dep = s.jobs[static_cast<std::size_t>(d)];
       if (dep.selected) continue;
       const fs::path file = fs::path(dep.dir) / dep.reads;
       if (!finished(dep) || !fs::exists(file))
@@ -460,62 +484,94 @@ PipelineReport run_pipeline(const PipelineOptions& opt) {
   }
 
   // the folder
-  if (exists && !opt.resume && !subset) fs::remove_all(out);
-  for (const Job* j : redo) fs::remove_all(j->dir);
-  if (subset && opt.overwrite)
-    for (const Job& j : jobs)
+  if (exists && !s.opt.resume && !s.subset) fs::remove_all(s.out);
+  for (const RunJob* j : redo) fs::remove_all(j->dir);
+  if (s.subset && s.opt.overwrite)
+    for (const RunJob& j : s.jobs)
       if (j.selected) fs::remove_all(j.dir);
-  fs::create_directories(out);
-  if (!fs::exists(out / "pipeline.toml")) {
-    AtomicFile f((out / "pipeline.toml").string(), true);
-    f.stream() << "# preset " << preset.path() << "\n";
-    for (const std::string& s : preset.overrides()) f.stream() << "# --set " << s << "\n";
-    f.stream() << preset.text();
+  fs::create_directories(s.out);
+  if (!fs::exists(s.out / "pipeline.toml")) {
+    AtomicFile f((s.out / "pipeline.toml").string(), true);
+    f.stream() << "# preset " << s.preset.path() << "\n";
+    for (const std::string& kv : s.preset.overrides()) f.stream() << "# --set " << kv << "\n";
+    f.stream() << s.preset.text();
     f.commit();
   }
-  if (!fs::exists(out / "pipeline.json")) {
-    AtomicFile f((out / "pipeline.json").string(), true);
-    json d = resolved_doc(preset, jobs);
-    d["preset"] = preset.path();
-    d["set"] = preset.overrides();
+  if (!fs::exists(s.out / "pipeline.json")) {
+    AtomicFile f((s.out / "pipeline.json").string(), true);
+    json d = resolved_doc(s.preset, s.jobs);
+    d["preset"] = s.preset.path();
+    d["set"] = s.preset.overrides();
     f.stream() << d.dump(2) << "\n";
     f.commit();
   }
 
   int selected = 0;
   double selected_samples = 0;
-  for (const Job& j : jobs)
+  for (const RunJob& j : s.jobs)
     if (j.selected) ++selected, selected_samples += j.cfg.total_samples();
-  const std::string runs = selected == static_cast<int>(jobs.size())
+  const std::string runs = selected == static_cast<int>(s.jobs.size())
                                ? std::to_string(selected) + " runs"
-                               : std::to_string(selected) + " of " + std::to_string(jobs.size()) + " runs";
-  std::printf("pipeline %s: %s, %.3g env samples in all, %d parallel jobs, out %s\n", preset.path().c_str(),
-              runs.c_str(), selected_samples, workers, opt.out_dir.c_str());
+                               : std::to_string(selected) + " of " + std::to_string(s.jobs.size()) + " runs";
+  std::printf("pipeline %s: %s, %.3g env samples in all, %s, out %s\n", s.preset.path().c_str(), runs.c_str(),
+              selected_samples, workers.c_str(), s.opt.out_dir.c_str());
   std::fflush(stdout);
-  run_jobs(jobs, workers, opt);
+}
+
+PipelineReport PipelineSession::finish() {
+  Impl& s = *impl_;
+  int selected = static_cast<int>(s.queue.size());
 
   PipelineReport rep;
   rep.selected = selected;
-  for (const Job& j : jobs) rep.trained += j.trained ? 1 : 0;
+  for (const RunJob& j : s.jobs) rep.trained += j.trained ? 1 : 0;
   int done = 0;
-  for (const Job& j : jobs) done += finished(j) ? 1 : 0;
-  rep.complete = done == static_cast<int>(jobs.size());
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (rep.complete && (rep.trained > 0 || !fs::exists(out / "summary.json"))) {
-    rep.summary_path = write_summary(jobs, preset, out, opt, wall);
+  for (const RunJob& j : s.jobs) done += finished(j) ? 1 : 0;
+  rep.complete = done == static_cast<int>(s.jobs.size());
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - s.t0).count();
+  if (rep.complete && (rep.trained > 0 || !fs::exists(s.out / "summary.json"))) {
+    rep.summary_path = write_summary(s.jobs, s.preset, s.out, s.opt, wall);
     std::printf("pipeline done in %.0f s: %s\n", wall, rep.summary_path.c_str());
   } else if (rep.complete) {
-    rep.summary_path = (out / "summary.json").string();
+    rep.summary_path = (s.out / "summary.json").string();
     std::printf("pipeline: every run was finished already; %s kept\n", rep.summary_path.c_str());
   } else {
     std::printf(
         "pipeline: %d of %zu runs finished in %s; summary.json is written once all are (run the rest with "
         "--only / --shard here, or gather the other machines' run folders here and run again)\n",
-        done, jobs.size(), opt.out_dir.c_str());
+        done, s.jobs.size(), s.opt.out_dir.c_str());
   }
   std::fflush(stdout);
-  for (const Job& j : jobs) rep.runs.push_back({j.name, j.dir, j.method, j.target, j.seed, j.selector, finished(j)});
+  for (const RunJob& j : s.jobs)
+    rep.runs.push_back({j.name, j.dir, j.method, j.target, j.seed, j.selector, finished(j)});
   return rep;
+}
+
+PipelineReport run_pipeline(const PipelineOptions& opt) {
+  PipelineSession session(opt);
+  const int workers = session.workers();
+  session.prepare(std::to_string(workers) + " parallel jobs");
+  std::vector<double> samples;
+  for (const PipelineSession::Job& j : session.jobs()) samples.push_back(session.job_samples(j.name));
+  OverallProgress progress(std::move(samples));
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<PoolJob> pool;
+  for (std::size_t k = 0; k < session.jobs().size(); ++k) {
+    const PipelineSession::Job& j = session.jobs()[k];
+    pool.push_back(
+        {j.name,
+         j.deps,
+         [&session, &progress, k, t0, name = j.name] {
+           const bool reused = session.run_job(name);
+           session.job_done(name, !reused);
+           const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+           std::printf("[pipeline] %s\n", progress.done(static_cast<int>(k), name, !reused, elapsed).c_str());
+           std::fflush(stdout);
+         },
+         {}});
+  }
+  run_job_pool(pool, workers, "run");
+  return session.finish();
 }
 
 }  // namespace ir2l::rl

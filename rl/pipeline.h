@@ -69,6 +69,41 @@ struct PipelineReport {
 // the --only selectors, for --help
 std::string pipeline_selectors_help();
 
+// One invocation of the pipeline as named jobs, for a scheduler: run_pipeline's worker threads or
+// the MPI work queue (apps/sweep_mpi.cc, `ir2l pipeline --mpi`). The jobs are the selected runs
+// (by name: "phase1", "buttons/ir2l/seed3", ...), each after the selected runs it starts from
+// (`deps`, indices into jobs()). Any thread or process that shares DIR can run any job: the
+// pipeline's state is in DIR, never in memory.
+class PipelineSession {
+ public:
+  // reads the preset and checks every run's config and the selection; touches no file
+  explicit PipelineSession(const PipelineOptions& opt);
+  ~PipelineSession();
+  PipelineSession(const PipelineSession&) = delete;
+  PipelineSession& operator=(const PipelineSession&) = delete;
+
+  int workers() const;          // --jobs, else the preset's jobs, else threads / threads_per_run()
+  int threads_per_run() const;  // the largest `threads` of the runs (>= 1)
+  // checks the folder (the same experiment; the stages the selection starts from) and prepares it
+  // (pipeline.toml, pipeline.json); prints the summary line, `workers` saying how the runs run
+  void prepare(const std::string& workers);
+  struct Job {
+    std::string name;
+    std::vector<int> deps;
+  };
+  const std::vector<Job>& jobs() const;
+  double job_samples(const std::string& name) const;  // the weights of the overall ETA
+  // trains, resumes or reuses the run; throws on failure; true when it was reused. Needs no prepare().
+  bool run_job(const std::string& name) const;
+  void job_done(const std::string& name, bool trained);  // the scheduler's bookkeeping (thread-safe)
+  // summary.json once every run of the experiment is finished
+  PipelineReport finish();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 // runs (or reuses) the selected runs; writes DIR/summary.json once all are finished
 PipelineReport run_pipeline(const PipelineOptions& opt);
 

@@ -219,6 +219,42 @@ TEST_F(SweepCli, MpiFailedJobStopsEveryRank) {
   EXPECT_EQ(parse_csv(slurp(d / "sweep.csv")).size(), 1 + markers);
 }
 
+// ir2l pipeline --mpi: the same queue over a pipeline's runs, each after the runs it starts from,
+// gives a plain run's figures; --only's subset runs under it too
+TEST_F(SweepCli, MpiPipelineGivesThePlainRunsFigures) {
+  std::ofstream(dir("micro.toml"))
+      << "[pipeline]\nseeds = [1, 2]\nmethods = [\"ir2l\", \"random\", \"pretrained\"]\n"
+         "[common]\nthreads = 1\nworlds = 2\nepisode_steps = 100\nsteps_per_update = 100\n"
+         "eval_episodes = 1\nfinal_eval_episodes = 2\nstatus_every = 0\n"
+         "[common.network]\nhidden_width = 8\n[phase1]\nupdates = 1\n[phase2]\nupdates = 1\n"
+         "[pretrain]\nupdates = 1\n[transfer]\nupdates = 1\n";
+  const std::string base = "pipeline --no-plots --preset " + dir("micro.toml").string() + " --out ";
+  Result r = run(base + dir("pipe_plain").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = mpi(3, base + dir("pipe_mpi").string() + " --mpi --only stages");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("3 ranks x 1 threads"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(dir("pipe_mpi") / "summary.json"));
+  r = mpi(3, base + dir("pipe_mpi").string() + " --mpi --only transfer");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("| all done"), std::string::npos) << r.out;
+  for (const char* run : {"phase1", "phase2", "pretrain", "buttons/ir2l/seed2", "push/pretrained/seed1"}) {
+    nlohmann::json a = nlohmann::json::parse(slurp(dir("pipe_plain") / run / "final_eval.json"));
+    nlohmann::json b = nlohmann::json::parse(slurp(dir("pipe_mpi") / run / "final_eval.json"));
+    a.erase("wall_s");
+    b.erase("wall_s");
+    EXPECT_EQ(a, b) << run;
+  }
+  const auto stats = [&](const char* d) { return nlohmann::json::parse(slurp(dir(d) / "summary.json"))["statistics"]; };
+  EXPECT_EQ(stats("pipe_mpi"), stats("pipe_plain"));
+  // a missing stage: one line from rank 0, exit 2
+  r = mpi(2, base + dir("pipe_missing").string() + " --mpi --only phase2");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_EQ(count_lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("ir2l pipeline: "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("phase1/final_eval.json: missing"), std::string::npos) << r.err;
+}
+
 #else
 
 TEST_F(SweepCli, MpiWorkQueueGivesThePlainTableAndResumes) { GTEST_SKIP() << "this build has no MPI (IR2L_MPI=OFF)"; }
