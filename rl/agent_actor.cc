@@ -8,13 +8,19 @@
 
 namespace ir2l::rl {
 
+void write_observation(const TrainConfig& cfg, const RunningMeanStd& rms, const float* raw, int ld_raw, int N, float* X,
+                       std::size_t ldx) {
+  if (cfg.normalize.obs) {
+    rms.normalize(raw, ld_raw, N, X, static_cast<int>(ldx), cfg.normalize.obs_clip);
+    return;
+  }
+  for (int f = 0; f < sim::kObsDim; ++f)
+    std::memcpy(X + static_cast<std::size_t>(f) * ldx, raw + static_cast<std::size_t>(f) * ld_raw,
+                sizeof(float) * static_cast<std::size_t>(N));
+}
+
 AgentActor::AgentActor(const Agent& agent, const TrainConfig& cfg, int N)
-    : agent_(agent),
-      normalize_obs_(cfg.normalize.obs),
-      obs_clip_(cfg.normalize.obs_clip),
-      clip_modulation_(cfg.instinct.clip_modulation),
-      plain_(cfg.plain()),
-      N_(N) {
+    : agent_(agent), cfg_(cfg), clip_modulation_(cfg.instinct.clip_modulation), plain_(cfg.plain()), N_(N) {
   if (!agent.policy) throw std::invalid_argument("AgentActor: the agent has no policy");
   if (N <= 0) throw std::invalid_argument("AgentActor: N must be > 0");
   const auto uN = static_cast<std::size_t>(N);
@@ -29,13 +35,7 @@ AgentActor::AgentActor(const Agent& agent, const TrainConfig& cfg, int N)
 void AgentActor::act(const float* raw, int ld_raw, const kernels::NoiseKey* noise, const AgentActions& out) {
   const int N = N_;
   const auto uN = static_cast<std::size_t>(N);
-  if (normalize_obs_) {
-    agent_.obs_rms.normalize(raw, ld_raw, N, X_.data(), N, obs_clip_);
-  } else {
-    for (int f = 0; f < sim::kObsDim; ++f)
-      std::memcpy(X_.data() + static_cast<std::size_t>(f) * uN,
-                  raw + static_cast<std::size_t>(f) * static_cast<std::size_t>(ld_raw), sizeof(float) * uN);
-  }
+  write_observation(cfg_, agent_.obs_rms, raw, ld_raw, N, X_.data(), uN);
   if (noise) {
     agent_.policy->actor_mean(X_.data(), N, N, mean_p_.data(), N, plain_);
     kernels::gaussian_sample(mean_p_.data(), N, agent_.policy->logstd(), kActionDim, N, *noise, a_p_.data(), N);

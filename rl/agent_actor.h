@@ -14,6 +14,17 @@
 
 namespace ir2l::rl {
 
+// Up to this many worlds a batch steps and infers in the calling thread (training rollouts,
+// evaluation, recorded rollouts): a fork/join per step of a few worlds costs more than it saves on
+// a shared 2-core machine (docs/RESULTS.md, "Paper scale"); results do not depend on it.
+inline constexpr int kSerialWorlds = 64;
+inline int batch_threads(int worlds, int threads) { return worlds > kSerialWorlds ? threads : 1; }
+
+// rows 0..91 of X (leading dimension ldx) = the observation of N worlds (raw[f * ld_raw + w]),
+// normalized with `rms` and clipped when cfg.normalize.obs, else copied
+void write_observation(const TrainConfig& cfg, const RunningMeanStd& rms, const float* raw, int ld_raw, int N, float* X,
+                       std::size_t ldx);
+
 struct AgentActions {
   float* final_actions = nullptr;     // [2][ld]
   float* policy_actions = nullptr;    // [2][ld]
@@ -33,8 +44,7 @@ class AgentActor {
 
  private:
   const Agent& agent_;
-  bool normalize_obs_;
-  float obs_clip_;
+  TrainConfig cfg_;
   bool clip_modulation_;
   bool plain_;
   int N_;

@@ -32,9 +32,9 @@ EvalResult evaluate(const TrainConfig& cfg, const sim::TaskParams& task, const A
   if (episodes <= 0) return res;
   const int N = episodes;
   const auto uN = static_cast<std::size_t>(N);
-  // a few episodes step in this thread (a fork/join per step costs more than it saves, see rollout.cc)
+  // a few episodes step in this thread (kSerialWorlds)
   sim::BatchEnv env(task, N, seed,
-                    {N > 64 ? cfg.threads : 1, cfg.plain() ? sim::StepMode::plain : sim::StepMode::fast});
+                    {batch_threads(N, cfg.threads), cfg.plain() ? sim::StepMode::plain : sim::StepMode::fast});
   const auto stride = static_cast<std::size_t>(env.stride());
   AlignedVector<float> raw(sim::kObsDim * stride), a_final(2 * stride), reward(stride), cost(stride);
   std::vector<std::uint8_t> done(stride, 0), finished(uN, 0);

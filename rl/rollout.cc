@@ -7,6 +7,7 @@
 #include "kernels/gaussian_head.h"
 #include "kernels/packed_tower.h"
 #include "kernels/tower.h"
+#include "rl/agent_actor.h"
 #include "rl/composition.h"
 #include "rl/rewards.h"
 #include "rl/seeding.h"
@@ -31,20 +32,12 @@ void RolloutBuffer::resize(int steps, int worlds, int dim, int adim) {
 
 namespace {
 
-// up to this many worlds a rollout runs in the calling thread (env step and inference)
-constexpr int kSerialRolloutWorlds = 64;
-
-// writes the (normalized) observation of N worlds into rows 0..91 of X (leading dimension ldx)
+// writes the (normalized) observation of N worlds into rows 0..91 of X (leading dimension ldx),
+// after adding it to the running statistics when update_stats
 void observe(const TrainConfig& cfg, Agent& agent, const float* raw, int stride, int N, bool update_stats, float* X,
              std::size_t ldx) {
-  if (!cfg.normalize.obs) {
-    for (int f = 0; f < sim::kObsDim; ++f)
-      std::memcpy(X + static_cast<std::size_t>(f) * ldx, raw + static_cast<std::size_t>(f) * stride,
-                  sizeof(float) * static_cast<std::size_t>(N));
-    return;
-  }
-  if (update_stats) agent.obs_rms.update(raw, stride, N);
-  agent.obs_rms.normalize(raw, stride, N, X, static_cast<int>(ldx), cfg.normalize.obs_clip);
+  if (cfg.normalize.obs && update_stats) agent.obs_rms.update(raw, stride, N);
+  write_observation(cfg, agent.obs_rms, raw, stride, N, X, ldx);
 }
 
 // a[A][N] = mean, or mean + σ·ε with ε keyed by (noise seed, world, step, stream)
@@ -78,7 +71,7 @@ RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task
   // docs/TRAINING.md "Paper scale"), so small batches step and infer in the calling thread.
   // Results do not depend on the thread count.
   // `rollout_threads` > 0 overrides this for the inference (the env step keeps the rule).
-  const int threads = N > kSerialRolloutWorlds ? cfg.threads : 1;
+  const int threads = batch_threads(N, cfg.threads);
   const int infer_threads = cfg.rollout_threads > 0 ? cfg.rollout_threads : threads;
   sim::BatchEnv env(task, N, derive_seed(cfg.seed, SeedPurpose::env, static_cast<std::uint64_t>(update)),
                     {threads, cfg.plain() ? sim::StepMode::plain : sim::StepMode::fast});
