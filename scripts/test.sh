@@ -125,6 +125,10 @@ avx2_kernels() {  # the kernels' AVX2 code path (6 x 16 micro-kernel), its tests
     echo "== avx2: this CPU has no AVX2/FMA: AVX2 kernel tests skipped"
     return
   fi
+  if ! grep -qw avx512f /proc/cpuinfo; then
+    echo "== avx2: this CPU has no AVX-512: the Release suite's native build is the AVX2 build (skipped here)"
+    return
+  fi
   configure build/avx2 -DCMAKE_BUILD_TYPE=Release -DIR2L_NATIVE=OFF -DCMAKE_CXX_FLAGS=-march=haswell \
     -DIR2L_BOX2D_REFERENCE=OFF
   build build/avx2 ir2l_kernels_tests
