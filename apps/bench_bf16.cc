@@ -1,8 +1,8 @@
 #include "apps/bench_bf16.h"
 
 #include <chrono>
-#include <cstdio>
 #include <string>
+#include <utility>
 
 #include "kernels/bf16.h"
 #include "kernels/bf16_gemm_hw.h"
@@ -13,11 +13,6 @@ namespace ir2l::apps {
 namespace {
 
 using nlohmann::json;
-
-void progress(const std::string& what) {
-  std::fprintf(stderr, "\r\033[K[bench] %s", what.c_str());
-  std::fflush(stderr);
-}
 
 // one paper-scale update (24 worlds x 9000 steps = 216,000 samples, 3x512, Task Goal policy):
 // rollout + PPO update, in the given precision and layout; seconds
@@ -41,15 +36,15 @@ double paper_update_seconds(const Bf16BenchArgs& a, const char* precision, const
 
 }  // namespace
 
-json bf16_figures(const Bf16BenchArgs& a, const json& fp32) {
+void add_bf16_figures(const Bf16BenchArgs& a, BenchReport& report) {
   const kernels::Bf16Path path = kernels::bf16_active_path();
-  json out;
+  json& out = report.meta["bf16"];
   out["path"] = kernels::bf16_path_name(path);
   json avail = json::array();
   for (auto p : {kernels::Bf16Path::kEmulated, kernels::Bf16Path::kAvx512Bf16, kernels::Bf16Path::kAmx})
     if (kernels::bf16_path_available(p)) avail.push_back(kernels::bf16_path_name(p));
   out["paths_available"] = avail;
-  progress(std::string("BF16 unit peak (") + kernels::bf16_path_name(path) + ")");
+  bench_progress(std::string("BF16 unit peak (") + kernels::bf16_path_name(path) + ")");
   const double unit = kernels::bf16_unit_peak_gflops(path, a.threads);
   // the emulation runs on the FP32 FMA units: its limit is their peak
   const double peak = path == kernels::Bf16Path::kEmulated ? a.fp32_peak_gflops : unit;
@@ -57,18 +52,22 @@ json bf16_figures(const Bf16BenchArgs& a, const json& fp32) {
   out["peak_source"] = path == kernels::Bf16Path::kEmulated ? "fp32_fma_peak" : "bf16_unit_probe";
 
   auto entry = [&](const char* key, const char* label, auto& workload) {
-    progress(std::string(label) + ", bf16");
+    bench_progress(std::string(label) + ", bf16");
     const kernels::Timing fast = kernels::time_median([&] { workload.run_fast(); }, a.repeats);
-    progress(std::string(label) + ", bf16 plain twin");
+    bench_progress(std::string(label) + ", bf16 plain twin");
     const kernels::Timing plain = kernels::time_median([&] { workload.run_plain(); }, 1);
-    const double rate = workload.batch() / fast.median_s, fp = fp32[key]["fast"].get<double>();
-    json e = {{"fast", rate},
-              {"plain", workload.batch() / plain.median_s},
-              {"fp32", fp},
-              {"ratio_to_fp32", fp > 0 ? rate / fp : 0.0},
-              {"gflops", workload.flops() / fast.median_s / 1e9}};
-    e["fraction_of_peak"] = peak > 0 ? e["gflops"].get<double>() / peak : 0.0;
-    out[key] = e;
+    const double rate = workload.batch() / fast.median_s, fp = report.at(key).fast;
+    const double gflops = workload.flops() / fast.median_s / 1e9;
+    // fast = bf16, plain = fp32 of the same run (the bf16 plain twin is a further value), the limit
+    // the BF16 peak
+    Figure f = make_figure(FigureGroup::bf16, std::string("bf16_") + key, {"bf16", key}, rate, fp,
+                           peak > 0 ? gflops / peak : 0.0, std::string("bf16_peak_") + kernels::bf16_path_name(path),
+                           "fraction_of_peak", key);
+    f.plain_name = "fp32";
+    f.ratio_name = "ratio_to_fp32";
+    f.extra = {{"plain", workload.batch() / plain.median_s}, {"gflops", gflops}};
+    f.ratio_digits = 2;
+    report.add(std::move(f));
   };
   {
     kernels::DenseWorkload w(512, 512, a.batch, 1, kernels::Precision::kBf16);
@@ -84,33 +83,13 @@ json bf16_figures(const Bf16BenchArgs& a, const json& fp32) {
   }
   if (a.paper_update) {
     json p;
-    progress("one paper-scale update, fp32, paper layout (24 x 9000)");
+    bench_progress("one paper-scale update, fp32, paper layout (24 x 9000)");
     p["fp32_paper_s"] = paper_update_seconds(a, "fp32", "paper");
-    progress("one paper-scale update, bf16, wide layout (216 x 1000)");
+    bench_progress("one paper-scale update, bf16, wide layout (216 x 1000)");
     p["bf16_wide_s"] = paper_update_seconds(a, "bf16", "wide");
     p["samples"] = 216000;
     p["ratio"] = p["fp32_paper_s"].get<double>() / p["bf16_wide_s"].get<double>();
     out["paper_update"] = p;
-  }
-  return out;
-}
-
-void print_bf16_figures(const json& b) {
-  std::printf("BF16 (%s; available:", b["path"].get<std::string>().c_str());
-  for (const auto& p : b["paths_available"]) std::printf(" %s", p.get<std::string>().c_str());
-  std::printf("); peak %.0f GFLOP/s (%s)\n", b["peak_gflops"].get<double>(),
-              b["peak_source"].get<std::string>().c_str());
-  std::printf("%-44s %14s %14s %8s %12s\n", "figure (bf16)", "bf16", "fp32 same run", "ratio", "of peak");
-  for (const char* key :
-       {"dense_512x512_tanh_samples_per_s", "inference_samples_per_s", "ppo_update_sample_epochs_per_s"}) {
-    const json& e = b[key];
-    std::printf("%-44s %14.4g %14.4g %7.2fx %11.1f%%\n", key, e["fast"].get<double>(), e["fp32"].get<double>(),
-                e["ratio_to_fp32"].get<double>(), 100 * e["fraction_of_peak"].get<double>());
-  }
-  if (b.contains("paper_update")) {
-    const json& p = b["paper_update"];
-    std::printf("%-44s %13.1fs %13.1fs %7.2fx\n", "one paper update (216k samples), bf16 wide",
-                p["bf16_wide_s"].get<double>(), p["fp32_paper_s"].get<double>(), p["ratio"].get<double>());
   }
 }
 

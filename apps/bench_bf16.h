@@ -2,7 +2,7 @@
 // BF16 unit's own measured peak, and optionally one whole paper-scale update (216,000 samples).
 #pragma once
 
-#include <nlohmann/json.hpp>
+#include "apps/bench_report.h"
 
 namespace ir2l::apps {
 
@@ -12,9 +12,9 @@ struct Bf16BenchArgs {
   double fp32_peak_gflops = 0;
 };
 
-// `fp32` holds the FP32 kernel entries of the same run (dense_512x512_tanh_samples_per_s, ...)
-nlohmann::json bf16_figures(const Bf16BenchArgs& a, const nlohmann::json& fp32);
-// the table lines of those figures
-void print_bf16_figures(const nlohmann::json& bf16);
+// adds the BF16 figures to `report` (group bf16, keys bf16_<fp32 key>) and the BF16 unit's values to
+// report.meta["bf16"]; the report holds the FP32 kernel figures of the same run
+// (dense_512x512_tanh_samples_per_s, ...), the twin of each BF16 figure in the CSV and the text
+void add_bf16_figures(const Bf16BenchArgs& a, BenchReport& report);
 
 }  // namespace ir2l::apps

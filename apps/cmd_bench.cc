@@ -14,10 +14,12 @@
 #include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #include "git_revision.h"  // generated at build time (cmake/GitRevision.cmake)
 #include "apps/bench_bf16.h"
+#include "apps/bench_report.h"
 #include "apps/commands.h"
 #include "apps/rollout_loop.h"
 #include "common/atomic_file.h"
@@ -27,6 +29,7 @@
 #include "kernels/workloads.h"
 #include "rl/trainer.h"
 #include "sim/batch_env.h"
+#include "sim/world_fields.h"
 
 namespace ir2l::apps {
 namespace {
@@ -48,11 +51,6 @@ struct BenchArgs {
   std::string precision = "fp32";  // bf16: also the BF16 figures beside FP32's
   bool paper_update = false;
 };
-
-void progress(const std::string& what) {
-  std::fprintf(stderr, "\r\033[K[bench] %s", what.c_str());
-  std::fflush(stderr);
-}
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -105,14 +103,44 @@ double env_rate(const sim::TaskParams& params, const BenchArgs& a, sim::StepMode
   return median(rates);
 }
 
-// bytes an env step moves per world: the state read and written, the observation written
-double env_bytes_per_step(const sim::TaskParams& p) {
-  const double state = 6 * 8 + (2 + 6 + 2 + 3) * 4 + 5 * 4 + 2.0 * 4 * (p.buttons_num + p.hazards_num);
-  return 2 * state + sim::kObsDim * 4 + 2 * 4 + 4 * 3;  // + actions read, reward/cost/done written
+// elements per world of a WorldState field that every env step streams: one of a per-step field, one
+// per object of the task of a button / hazard field, none of an event field (read only by the rare
+// per-world events: episode start, goal re-spawn)
+double streamed_per_world(sim::FieldKind kind, const sim::TaskParams& p) {
+  switch (kind) {
+    case sim::FieldKind::step:
+      return 1;
+    case sim::FieldKind::event:
+      return 0;
+    case sim::FieldKind::button:
+      return p.buttons_num;
+    case sim::FieldKind::hazard:
+      return p.hazards_num;
+  }
+  return 0;
 }
 
-json rate_entry(double fast, double plain) {
-  return {{"fast", fast}, {"plain", plain}, {"ratio", plain > 0 ? fast / plain : 0.0}};
+// bytes an env step moves per world, from the world state's field table (sim/world_fields.h) and the
+// types of StepOutput: the streamed state read and written (every streamed field counted both ways:
+// the table does not say which ones a step only reads), the 2 float actions read, the observation,
+// reward, cost and done written. The former hand-written sum (6 doubles, 13 floats, 5 integers,
+// 2 floats per object; 4 bytes each for reward, cost, done) counted 19 bytes more per step for
+// every task (goal 1076 -> 1057, buttons 820 -> 801, push 964 -> 945): the two event fields
+// (episode, rng_draws: 2 x 4 bytes read and written) and done as 4 bytes (it is a uint8_t).
+template <class T>
+constexpr double bytes_of(T* sim::StepOutput::*) {
+  return sizeof(T);  // one element of an output array
+}
+
+double env_bytes_per_step(const sim::TaskParams& p) {
+  double state = 0;
+#define IR2L_BENCH_FIELD_BYTES(T, name, kind, member) \
+  state += static_cast<double>(sizeof(T)) * streamed_per_world(sim::FieldKind::kind, p);
+  IR2L_WORLD_FIELDS(IR2L_BENCH_FIELD_BYTES)
+#undef IR2L_BENCH_FIELD_BYTES
+  const double outputs = sim::kObsDim * bytes_of(&sim::StepOutput::obs) + bytes_of(&sim::StepOutput::reward) +
+                         bytes_of(&sim::StepOutput::cost) + bytes_of(&sim::StepOutput::done);
+  return 2 * state + 2 * sizeof(float) + outputs;  // 2 actions of float (BatchEnv::step)
 }
 
 // HDF5 logging (io/rollout_writer.h at default settings: uncompressed, a flush every 1000 steps):
@@ -122,7 +150,7 @@ json rate_entry(double fast, double plain) {
 // random actions (the simulator alone: the hardest case for the writer) and an untrained IR2L agent
 // at the small preset's and at the paper's size (3x64 / 3x512 policy + instinct actors in the loop,
 // as in `ir2l rollout --checkpoint`).
-json logging_figures(const BenchArgs& a) {
+void add_logging_figures(const BenchArgs& a, BenchReport& report) {
   namespace fs = std::filesystem;
   const fs::path dir = a.log_dir.empty() ? fs::temp_directory_path() : fs::path(a.log_dir);
   const std::string stem = (dir / ("ir2l_bench_" + std::to_string(::getpid()))).string();
@@ -142,14 +170,14 @@ json logging_figures(const BenchArgs& a) {
   };
   const LoadedAgent small_agent = fresh_agent(64), paper_agent = fresh_agent(512);
 
-  auto one = [&](const char* label, const LoadedAgent* who) {
+  auto one = [&](const char* key, const char* label, const LoadedAgent* who) {
     std::vector<double> without, with, write_rate, busy;
     double bytes = 0;
     for (int r = 0; r < a.log_repeats; ++r) {
-      progress(std::string("HDF5 logging, ") + label + ", without, repeat " + std::to_string(r + 1));
+      bench_progress(std::string("HDF5 logging, ") + label + ", without, repeat " + std::to_string(r + 1));
       const RolloutLoopStats base = run_rollout_loop(o, params, who, {});
       without.push_back(base.samples / base.wall);
-      progress(std::string("HDF5 logging, ") + label + ", with, repeat " + std::to_string(r + 1));
+      bench_progress(std::string("HDF5 logging, ") + label + ", with, repeat " + std::to_string(r + 1));
       io::RolloutWriterOptions w;
       w.path = stem + ".h5";
       w.overwrite = true;
@@ -172,25 +200,35 @@ json logging_figures(const BenchArgs& a) {
       std::error_code ec;
       fs::remove(w.path, ec);
     }
+    // fast = with logging, plain = the same rollout without; the limit: a plain sequential write
+    // (the fraction of it: below, once measured)
     const double f = median(without), l = median(with);
-    return json{{"steps_per_s_without_logging", f},
-                {"steps_per_s_with_logging", l},
-                {"overhead", 1.0 - l / f},
-                {"ratio", l / f},
-                {"write_mbytes_per_s", median(write_rate) / 1e6},
-                {"writer_thread_busy_fraction", median(busy)},
-                {"mbytes_per_run", bytes / 1e6}};
+    Figure e =
+        make_figure(FigureGroup::logging, std::string("hdf5_logged_steps_per_s_") + key, {"hdf5_logging", key}, l, f, 0,
+                    "plain_sequential_write", "fraction_of_plain_write", std::string("steps/s logged to HDF5, ") + key);
+    e.ratio = l / f;
+    e.fast_name = "steps_per_s_with_logging";
+    e.plain_name = "steps_per_s_without_logging";
+    e.extra = {{"overhead", 1.0 - l / f},
+               {"write_mbytes_per_s", median(write_rate) / 1e6},
+               {"writer_thread_busy_fraction", median(busy)},
+               {"mbytes_per_run", bytes / 1e6}};
+    e.ratio_digits = 2;
+    char suffix[64];
+    std::snprintf(suffix, sizeof suffix, "   overhead %.1f %%", 100 * (1.0 - l / f));
+    e.text_suffix = suffix;
+    return e;
   };
-  json j;
+  json& j = report.meta["hdf5_logging"];
   j["workload"] = {{"task", "goal"},           {"worlds", o.worlds},     {"steps", o.steps}, {"threads", a.threads},
                    {"repeats", a.log_repeats}, {"folder", dir.string()}, {"compress", 0},    {"flush_every", 1000}};
-  j["random_policy"] = one("random policy", nullptr);
-  j["agent_3x64"] = one("IR2L agent 3x64", &small_agent);
-  j["agent_3x512"] = one("IR2L agent 3x512", &paper_agent);
+  std::vector<Figure> figures = {one("random_policy", "random policy", nullptr),
+                                 one("agent_3x64", "IR2L agent 3x64", &small_agent),
+                                 one("agent_3x512", "IR2L agent 3x512", &paper_agent)};
 
   // the limit: a plain buffered sequential write of as many bytes into the same folder
-  progress("HDF5 logging, plain sequential write (the limit)");
-  const double bytes = j["random_policy"]["mbytes_per_run"].get<double>() * 1e6;
+  bench_progress("HDF5 logging, plain sequential write (the limit)");
+  const double bytes = figures[0].extra["mbytes_per_run"].get<double>() * 1e6;
   std::vector<char> block(8u << 20, 1);
   std::vector<double> raw;
   for (int r = 0; r < a.log_repeats; ++r) {
@@ -211,10 +249,10 @@ json logging_figures(const BenchArgs& a) {
     fs::remove(path, ec);
   }
   j["plain_write_mbytes_per_s"] = median(raw) / 1e6;
-  for (const char* k : {"random_policy", "agent_3x64", "agent_3x512"})
-    j[k]["fraction_of_plain_write"] =
-        j[k]["write_mbytes_per_s"].get<double>() / j["plain_write_mbytes_per_s"].get<double>();
-  return j;
+  for (Figure& f : figures) {
+    f.fraction = f.extra["write_mbytes_per_s"].get<double>() / j["plain_write_mbytes_per_s"].get<double>();
+    report.add(std::move(f));
+  }
 }
 
 void run_bench(const BenchArgs& a) {
@@ -232,12 +270,13 @@ void run_bench(const BenchArgs& a) {
     tasks.emplace_back(name, task);
   }
   omp_set_num_threads(a.threads);
-  json report;
+  BenchReport r;
+  json& report = r.meta;
   report["load_average_start"] = load_average();
 
-  progress("measuring FP32 FMA peak");
+  bench_progress("measuring FP32 FMA peak");
   const kernels::PeakResult peak = kernels::measure_fma_peak(a.threads);
-  progress("measuring memory bandwidth");
+  bench_progress("measuring memory bandwidth");
   const kernels::BandwidthResult bw = kernels::measure_memory_bandwidth(a.threads, a.bandwidth_mib);
   report["machine"] = {{"cpu", cpu_model()},
                        {"hardware_threads", std::thread::hardware_concurrency()},
@@ -257,41 +296,44 @@ void run_bench(const BenchArgs& a) {
                          "instinct actor + log-std and critic: forward, PPO loss, backward, "
                          "grad-norm clip, Adam"}};
 
-  json env = json::object();
+  report["env_steps_per_s"] = json::object();  // present with no task too
   for (const auto& [name, task] : tasks) {
     const sim::TaskParams params = sim::default_task_params(task);
-    progress("env steps/s, task " + name + ", fast");
+    bench_progress("env steps/s, task " + name + ", fast");
     const double fast = env_rate(params, a, sim::StepMode::fast, a.repeats);
-    progress("env steps/s, task " + name + ", plain twin");
+    bench_progress("env steps/s, task " + name + ", plain twin");
     const double plain = env_rate(params, a, sim::StepMode::plain, std::max(1, a.repeats / 2));
-    json e = rate_entry(fast, plain);
-    e["bytes_per_step"] = env_bytes_per_step(params);
-    e["fraction_of_memory_bandwidth"] = fast * env_bytes_per_step(params) / (bw.gbytes_per_s * 1e9);
-    env[name] = e;
+    const double bytes = env_bytes_per_step(params);
+    Figure e = make_figure(FigureGroup::env, "env_steps_per_s_" + name, {"env_steps_per_s", name}, fast, plain,
+                           fast * bytes / (bw.gbytes_per_s * 1e9), "memory_bandwidth", "fraction_of_memory_bandwidth",
+                           "env steps/s, " + name + " (" + std::to_string(a.worlds) + " worlds)");
+    e.extra = {{"bytes_per_step", bytes}};
+    r.add(std::move(e));
   }
-  report["env_steps_per_s"] = env;
 
-  auto kernel_entry = [&](const char* label, auto& workload, double samples_per_run) {
-    progress(std::string(label) + ", fast");
+  auto kernel_entry = [&](const char* key, const char* label, auto& workload, double samples_per_run) {
+    bench_progress(std::string(label) + ", fast");
     const kernels::Timing fast = kernels::time_median([&] { workload.run_fast(); }, a.repeats);
-    progress(std::string(label) + ", plain twin");
+    bench_progress(std::string(label) + ", plain twin");
     const kernels::Timing plain = kernels::time_median([&] { workload.run_plain(); }, std::max(1, a.repeats / 2));
-    json e = rate_entry(samples_per_run / fast.median_s, samples_per_run / plain.median_s);
-    e["gflops"] = workload.flops() / fast.median_s / 1e9;
-    e["fraction_of_fma_peak"] = workload.flops() / fast.median_s / 1e9 / peak.gflops;
-    return e;
+    const double gflops = workload.flops() / fast.median_s / 1e9;
+    Figure e =
+        make_figure(FigureGroup::kernel, key, {key}, samples_per_run / fast.median_s, samples_per_run / plain.median_s,
+                    gflops / peak.gflops, "fma_peak", "fraction_of_fma_peak", key);
+    e.extra = {{"gflops", gflops}};
+    r.add(std::move(e));
   };
   {
     kernels::DenseWorkload dense(512, 512, a.batch);
-    report["dense_512x512_tanh_samples_per_s"] = kernel_entry("dense 512x512 + tanh", dense, a.batch);
+    kernel_entry("dense_512x512_tanh_samples_per_s", "dense 512x512 + tanh", dense, a.batch);
   }
   {
     kernels::InferenceWorkload inference(a.batch);
-    report["inference_samples_per_s"] = kernel_entry("IR2L inference (four towers)", inference, a.batch);
+    kernel_entry("inference_samples_per_s", "IR2L inference (four towers)", inference, a.batch);
   }
   {
     kernels::PpoUpdateWorkload ppo(a.batch);
-    report["ppo_update_sample_epochs_per_s"] = kernel_entry("PPO update (instinct actor + critic)", ppo, a.batch);
+    kernel_entry("ppo_update_sample_epochs_per_s", "PPO update (instinct actor + critic)", ppo, a.batch);
   }
   if (a.precision == "bf16") {
     Bf16BenchArgs b;
@@ -300,9 +342,9 @@ void run_bench(const BenchArgs& a) {
     b.repeats = a.repeats;
     b.paper_update = a.paper_update;
     b.fp32_peak_gflops = peak.gflops;
-    report["bf16"] = bf16_figures(b, report);
+    add_bf16_figures(b, r);
   }
-  if (!a.no_log) report["hdf5_logging"] = logging_figures(a);
+  if (!a.no_log) add_logging_figures(a, r);
   if (!a.no_train) {
     // end to end: rollout + PPO update of a policy on Task Goal (Phase 1), timed over whole updates,
     // fast and the plain twin (TrainConfig::implementation = "plain": every kernel's plain twin and
@@ -324,119 +366,48 @@ void run_bench(const BenchArgs& a) {
       const auto t0 = std::chrono::steady_clock::now();
       const rl::RunCounters c = rl::train_in_memory(cfg, agent, state, updates);
       const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      return std::pair<double, double>{c.samples / dt, dt};
+      // the forward FLOPs of one sample through the policy's actor and critic, from their layout
+      const double fwd = agent.policy->actor.flops_per_sample() + agent.policy->critic.flops_per_sample();
+      return std::tuple<double, double, double>{c.samples / dt, dt, fwd};
     };
-    auto train_rate = [&](const char* label, int width, int worlds, int steps, int updates) {
-      progress(std::string("end-to-end training, ") + label + ", fast");
-      const auto [fast, fast_s] = train_once(width, worlds, steps, updates, false);
-      progress(std::string("end-to-end training, ") + label + ", plain twin");
-      const auto [plain, plain_s] = train_once(width, worlds, steps, updates, true);
+    auto train_rate = [&](const char* size, const char* label, int width, int worlds, int steps, int updates) {
+      bench_progress(std::string("end-to-end training, ") + label + ", fast");
+      const auto [fast, fast_s, fwd] = train_once(width, worlds, steps, updates, false);
+      bench_progress(std::string("end-to-end training, ") + label + ", plain twin");
+      [[maybe_unused]] const auto [plain, plain_s, plain_fwd] = train_once(width, worlds, steps, updates, true);
       // network FLOPs per trained sample: the rollout's forward of actor and critic, then per epoch
       // forward + input and weight gradients (3x the forward) of both; the env step is not counted
-      const double w = width;
-      const double macs_actor = sim::kObsDim * w + 2 * w * w + w * 2, macs_critic = sim::kObsDim * w + 2 * w * w + w;
-      const double fwd = 2 * (macs_actor + macs_critic);
       const double flops_per_sample = fwd + rl::TrainConfig{}.ppo.epochs * 3 * fwd;
-      json e = rate_entry(fast, plain);
-      e["tower"] = "3x" + std::to_string(width);
-      e["worlds"] = worlds;
-      e["steps_per_update"] = steps;
-      e["updates"] = updates;
-      e["seconds"] = fast_s;
-      e["plain_seconds"] = plain_s;
-      e["samples_per_s"] = fast;  // kept for older readers of the report
-      e["network_flops_per_sample"] = flops_per_sample;
-      e["fraction_of_fma_peak"] = fast * flops_per_sample / 1e9 / peak.gflops;
-      return e;
+      const std::string tower = "3x" + std::to_string(width);
+      Figure e = make_figure(FigureGroup::training, std::string("training_samples_per_s_") + size,
+                             {"training_samples_per_s", size}, fast, plain, fast * flops_per_sample / 1e9 / peak.gflops,
+                             "fma_peak", "fraction_of_fma_peak",
+                             std::string("training samples/s, ") + size + " (" + tower + ")");
+      e.extra = {{"tower", tower},
+                 {"worlds", worlds},
+                 {"steps_per_update", steps},
+                 {"updates", updates},
+                 {"seconds", fast_s},
+                 {"plain_seconds", plain_s},
+                 {"samples_per_s", fast},  // kept for older readers of the report
+                 {"network_flops_per_sample", flops_per_sample}};
+      r.add(std::move(e));
     };
-    report["training_samples_per_s"] = {
-        {"small", train_rate("small size (3x64, 16 worlds x 1000 steps)", 64, 16, 1000, a.train_updates)},
-        {"paper", train_rate("paper size (3x512, 24 worlds)", 512, 24, a.paper_steps, 1)}};
+    train_rate("small", "small size (3x64, 16 worlds x 1000 steps)", 64, 16, 1000, a.train_updates);
+    train_rate("paper", "paper size (3x512, 24 worlds)", 512, 24, a.paper_steps, 1);
   }
   report["load_average_end"] = load_average();
-  progress("done\n");
+  bench_progress("done\n");
 
   if (!a.csv.empty()) {
-    // one row per figure: what, fast, plain, ratio, fraction of its limit, the limit's name
     AtomicFile file(a.csv, true);
-    std::ostream& o = file.stream();
-    o << "figure,fast,plain,ratio,fraction_of_limit,limit,threads,cpu\n";
-    for (auto& [task, e] : report["env_steps_per_s"].items())
-      o << "env_steps_per_s_" << task << "," << e["fast"] << "," << e["plain"] << "," << e["ratio"] << ","
-        << e["fraction_of_memory_bandwidth"] << ",memory_bandwidth," << a.threads << ",\"" << cpu_model() << "\"\n";
-    for (const char* key :
-         {"dense_512x512_tanh_samples_per_s", "inference_samples_per_s", "ppo_update_sample_epochs_per_s"}) {
-      const json& e = report[key];
-      o << key << "," << e["fast"] << "," << e["plain"] << "," << e["ratio"] << "," << e["fraction_of_fma_peak"]
-        << ",fma_peak," << a.threads << ",\"" << cpu_model() << "\"\n";
-    }
-    if (report.contains("bf16"))  // fast = bf16, plain = fp32 of the same run, the limit the BF16 peak
-      for (const char* key :
-           {"dense_512x512_tanh_samples_per_s", "inference_samples_per_s", "ppo_update_sample_epochs_per_s"}) {
-        const json& e = report["bf16"][key];
-        o << "bf16_" << key << "," << e["fast"] << "," << e["fp32"] << "," << e["ratio_to_fp32"] << ","
-          << e["fraction_of_peak"] << ",bf16_peak_" << report["bf16"]["path"].get<std::string>() << "," << a.threads
-          << ",\"" << cpu_model() << "\"\n";
-      }
-    if (report.contains("training_samples_per_s"))
-      for (auto& [size, e] : report["training_samples_per_s"].items())
-        o << "training_samples_per_s_" << size << "," << e["fast"] << "," << e["plain"] << "," << e["ratio"] << ","
-          << e["fraction_of_fma_peak"] << ",fma_peak," << a.threads << ",\"" << cpu_model() << "\"\n";
-    if (report.contains("hdf5_logging"))
-      for (const char* k : {"random_policy", "agent_3x64", "agent_3x512"}) {
-        // fast = with logging, plain = the same rollout without; the limit: a plain sequential write
-        const json& e = report["hdf5_logging"][k];
-        o << "hdf5_logged_steps_per_s_" << k << "," << e["steps_per_s_with_logging"] << ","
-          << e["steps_per_s_without_logging"] << "," << e["ratio"] << "," << e["fraction_of_plain_write"]
-          << ",plain_sequential_write," << a.threads << ",\"" << cpu_model() << "\"\n";
-      }
+    render_csv(r, file.stream());
     file.commit();
   }
-  if (a.json_out) {
-    std::cout << report.dump(2) << "\n";
-    return;
-  }
-  const json& m = report["machine"];
-  std::printf("machine: %s, %d threads; FMA peak %.0f GFLOP/s; memory bandwidth %.1f GB/s; load %.1f -> %.1f\n",
-              m["cpu"].get<std::string>().c_str(), a.threads, peak.gflops, bw.gbytes_per_s,
-              report["load_average_start"].get<double>(), report["load_average_end"].get<double>());
-  std::printf("%-44s %14s %14s %8s %12s\n", "figure", "fast", "plain twin", "ratio", "of limit");
-  for (auto& [task, e] : report["env_steps_per_s"].items())
-    std::printf("%-44s %14.4g %14.4g %7.1fx %11.1f%%\n",
-                ("env steps/s, " + task + " (" + std::to_string(a.worlds) + " worlds)").c_str(),
-                e["fast"].get<double>(), e["plain"].get<double>(), e["ratio"].get<double>(),
-                100 * e["fraction_of_memory_bandwidth"].get<double>());
-  for (const char* key :
-       {"dense_512x512_tanh_samples_per_s", "inference_samples_per_s", "ppo_update_sample_epochs_per_s"}) {
-    const json& e = report[key];
-    std::printf("%-44s %14.4g %14.4g %7.1fx %11.1f%%\n", key, e["fast"].get<double>(), e["plain"].get<double>(),
-                e["ratio"].get<double>(), 100 * e["fraction_of_fma_peak"].get<double>());
-  }
-  if (report.contains("bf16")) print_bf16_figures(report["bf16"]);
-  if (report.contains("training_samples_per_s"))
-    for (auto& [size, e] : report["training_samples_per_s"].items())
-      std::printf("%-44s %14.4g %14.4g %7.1fx %11.1f%%\n",
-                  ("training samples/s, " + size + " (" + e["tower"].get<std::string>() + ")").c_str(),
-                  e["fast"].get<double>(), e["plain"].get<double>(), e["ratio"].get<double>(),
-                  100 * e["fraction_of_fma_peak"].get<double>());
-  if (report.contains("hdf5_logging")) {
-    const json& h = report["hdf5_logging"];
-    for (const char* k : {"random_policy", "agent_3x64", "agent_3x512"}) {
-      const json& e = h[k];
-      std::printf("%-44s %14.4g %14.4g %7.2fx %11.1f%%   overhead %.1f %%\n",
-                  (std::string("steps/s logged to HDF5, ") + k).c_str(), e["steps_per_s_with_logging"].get<double>(),
-                  e["steps_per_s_without_logging"].get<double>(), e["ratio"].get<double>(),
-                  100 * e["fraction_of_plain_write"].get<double>(), 100 * e["overhead"].get<double>());
-    }
-    std::printf("%-44s %14.4g %14.4g %8s %12s\n", "HDF5 write MB/s (random policy) vs plain write",
-                h["random_policy"]["write_mbytes_per_s"].get<double>(), h["plain_write_mbytes_per_s"].get<double>(),
-                "-", "-");
-  }
-  std::printf(
-      "(env: of memory bandwidth, bytes moved per step / measured triad bandwidth; kernels: of the "
-      "measured FMA peak; training: rollout + PPO update of a Task Goal policy, network FLOPs of the FMA peak; HDF5: "
-      "the "
-      "twin is the same rollout without logging, the limit a plain sequential write of as many bytes)\n");
+  if (a.json_out)
+    std::cout << render_json(r).dump(2) << "\n";
+  else
+    render_text(r);
 }
 
 }  // namespace
