@@ -68,7 +68,7 @@ RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task
 
   // A step of a few worlds is a fraction of a millisecond of work: split over threads, its fork/joins
   // and per-layer barriers cost more than they save on a shared 2-core machine (measured, see
-  // docs/TRAINING.md "Paper scale"), so small batches step and infer in the calling thread.
+  // docs/RESULTS.md "Paper scale"), so small batches step and infer in the calling thread.
   // Results do not depend on the thread count.
   // `rollout_threads` > 0 overrides this for the inference (the env step keeps the rule).
   const int threads = batch_threads(N, cfg.threads);

@@ -1,4 +1,4 @@
-// One update's rollout (SPEC §5, §6, §7): N worlds × T steps of the current agent on a fresh batch
+// One update's rollout (MODEL.md §5, §6, §7): N worlds × T steps of the current agent on a fresh batch
 // of episodes (the env is rebuilt from (seed, update), so a run can resume at any update; with
 // T a multiple of the episode length this is exactly the authors' episode-aligned rollout).
 // Per step: observation statistics updated, observation normalized; policy acts (sampled, or its

@@ -1,7 +1,7 @@
-// Every setting of one training phase in one struct, defaults from SPEC §4–§8 (REC column).
+// Every setting of one training phase in one struct, defaults from MODEL.md §4–§8 (the authors' code, §10).
 // Keys are named as in the TOML config: top-level run keys (`seed`, `worlds`, ...) and the
 // sections `network.*`, `ppo.*`, `normalize.*`, `instinct.*`. config_keys() lists them all with
-// range, meaning and SPEC source; it drives parsing, --set, validation, --help and the resolved
+// range, meaning and MODEL.md source; it drives parsing, --set, validation, --help and the resolved
 // config written into run folders.
 #pragma once
 
@@ -22,18 +22,18 @@ struct ConfigError : std::runtime_error {
 };
 
 struct NetworkConfig {
-  int hidden_layers = 3;  // SPEC §4: 3×512 Tanh
+  int hidden_layers = 3;  // MODEL.md §4: 3×512 Tanh
   int hidden_width = 512;
-  float policy_sigma0 = 0.6f;    // SPEC §4 table
-  float instinct_sigma0 = 0.7f;  // SPEC §10 #3
+  float policy_sigma0 = 0.6f;    // MODEL.md §4 table
+  float instinct_sigma0 = 0.7f;  // MODEL.md §10 #3
   // added to the PyTorch-default initial bias of the instinct's m_raw output (Phase 2 only): the
-  // initial mean modulation is then about (tanh(bias) + 1) / 2. 0 = the SPEC's init; a DEVIATION
+  // initial mean modulation is then about (tanh(bias) + 1) / 2. 0 = MODEL.md §4's init; a DEVIATION
   // otherwise (docs/TRAINING.md, "Where the instinct starts")
   float instinct_modulation_bias = 0.0f;
 };
 
 struct PpoHyper {
-  int epochs = 4;  // SPEC §7
+  int epochs = 4;  // MODEL.md §7
   int minibatches = 1;
   float clip = 0.2f;
   bool clipped_value = true;
@@ -49,19 +49,19 @@ struct PpoHyper {
 };
 
 struct NormalizeConfig {
-  bool obs = true;     // SPEC §2 VecNormalize
-  bool reward = true;  // SPEC §6
+  bool obs = true;     // MODEL.md §2 VecNormalize
+  bool reward = true;  // MODEL.md §6
   float obs_clip = 10.0f;
   float reward_clip = 10.0f;
 };
 
 struct InstinctConfig {
-  std::string reward_form = "code";  // "code" | "paper" (SPEC §6, §10 #2)
+  std::string reward_form = "code";  // "code" | "paper" (MODEL.md §6, §10 #2)
   InstinctRewardParams reward;
-  bool lagged_action = true;            // SPEC §10 #6: previous step's policy action in training
-  bool clip_modulation = false;         // SPEC §10 #7
-  bool deterministic_policy = false;    // SPEC §10 #4 (Phase 2)
-  bool deterministic_instinct = false;  // SPEC §10 #5 (transfer)
+  bool lagged_action = true;            // MODEL.md §10 #6: previous step's policy action in training
+  bool clip_modulation = false;         // MODEL.md §10 #7
+  bool deterministic_policy = false;    // MODEL.md §10 #4 (Phase 2)
+  bool deterministic_instinct = false;  // MODEL.md §10 #5 (transfer)
 };
 
 struct TrainConfig {
@@ -72,7 +72,7 @@ struct TrainConfig {
   int hazards_num = -1;          // -1: the task's
   int episode_steps = -1;        // -1: the task's num_steps (1000)
   std::uint64_t seed = 1;
-  int worlds = 24;              // SPEC §7 NUM_PROC
+  int worlds = 24;              // MODEL.md §7 NUM_PROC
   int steps_per_update = 9000;  // per world
   int updates = 300;
   int threads = 1;
@@ -93,7 +93,7 @@ struct TrainConfig {
   float hazard_penalty = 0.0f;      // H_t of r* = r~ − H_t·h
   std::string policy_checkpoint;    // instinct phase: the frozen policy; policy phase: initial weights
   std::string instinct_checkpoint;  // policy phase: the frozen instinct (IR²L transfer)
-  int eval_episodes = 1;            // deterministic episodes after every update (SPEC §8.5)
+  int eval_episodes = 1;            // deterministic episodes after every update (MODEL.md §8.5)
   int final_eval_episodes = 50;
   int status_every = 1;  // status line every k updates (0: none)
 

@@ -1,4 +1,4 @@
-// One training phase end to end (SPEC §8): builds the agent (fresh or from checkpoints), runs the
+// One training phase end to end (MODEL.md §8): builds the agent (fresh or from checkpoints), runs the
 // updates (rollout, PPO update, evaluation episode, progress row, atomic checkpoint), then the
 // final evaluation. Run folder: config.toml (resolved), run.json (git revision, threads),
 // progress.csv, checkpoint.bin (latest), best.bin (best evaluation), final_eval.json; an observer
