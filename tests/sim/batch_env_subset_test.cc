@@ -7,22 +7,13 @@
 #include "common/philox.h"
 #include "sim/batch_env.h"
 
+#include "tests/sim/batch_env_test_util.h"
+
 namespace ir2l::sim {
 namespace {
 
-using Buffer = AlignedVector<float>;
-
-struct Outputs {
-  explicit Outputs(int stride)
-      : obs(static_cast<size_t>(kObsDim) * static_cast<size_t>(stride)),
-        terminal(obs.size()),
-        reward(static_cast<size_t>(stride)),
-        cost(reward.size()),
-        done(reward.size()) {}
-  StepOutput view() { return {obs.data(), reward.data(), cost.data(), done.data(), terminal.data(), nullptr}; }
-  Buffer obs, terminal, reward, cost;
-  std::vector<uint8_t> done;
-};
+using test::Buffer;
+using test::Outputs;
 
 // the action of population world `w` at step t
 void action_of(int w, int t, float* u0, float* u1) {

@@ -12,6 +12,8 @@
 #include "sim/task_rules.h"
 #include "sim/world.h"
 
+#include "tests/sim/task_rules_test_util.h"
+
 namespace ir2l::sim {
 namespace {
 
@@ -32,14 +34,7 @@ void expect_bins(const float* got, const Bins& want, const char* what) {
   for (int i = 0; i < kB; ++i) EXPECT_NEAR(got[i], want[static_cast<size_t>(i)], kTol) << what << " bin " << i;
 }
 
-World far_world() {
-  World w;
-  w.box = {50.0f, 50.0f, 0.0f, 0.0f, 0.0f, 0.0f};
-  w.goal = {60.0f, -60.0f};
-  for (int b = 0; b < kMaxButtons; ++b) w.buttons[b] = {-70.0f - 3.0f * static_cast<float>(b), 70.0f};
-  for (int k = 0; k < kMaxHazards; ++k) w.hazards[k] = {-80.0f - 3.0f * static_cast<float>(k), -80.0f};
-  return w;
-}
+using test::far_world;
 
 // the expected lidar of world targets seen from (rx, ry, yaw), computed in double
 Bins world_lidar(double rx, double ry, double yaw, std::initializer_list<Vec2> targets, float range) {

@@ -1,5 +1,5 @@
-// Hand-built worlds and small helpers shared by the task-rule tests (task_rules_test.cc,
-// task_rules_objects_test.cc).
+// Hand-built worlds and small helpers shared by the task-rule and lidar tests (task_rules_test.cc,
+// task_rules_objects_test.cc, lidar_test.cc).
 #pragma once
 
 #include <cmath>
