@@ -1,4 +1,4 @@
-// Test helpers shared by the sweep tests (tests/rl, tests/apps): a file's text, and a CSV table
+// Test helpers shared by the sweep and CLI tests (tests/rl, tests/apps): a file's text, its line count, and a CSV table
 // parsed with RFC 4180 quoting ("" inside quotes), as `ir2l sweep` writes sweep.csv.
 #pragma once
 
@@ -17,6 +17,13 @@ inline std::string slurp(const std::filesystem::path& p) {
   std::stringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+// the number of newline characters of s
+inline int count_lines(const std::string& s) {
+  int n = 0;
+  for (char c : s) n += c == '\n';
+  return n;
 }
 
 inline Table parse_csv(const std::string& text) {

@@ -10,6 +10,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "tests/csv_table.h"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -40,17 +42,8 @@ class Cli : public ::testing::Test {
     Result r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(err), slurp(out)};
     return r;
   }
-  static std::string slurp(const std::string& p) {
-    std::ifstream in(p);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-  }
-  static int lines(const std::string& s) {
-    int n = 0;
-    for (char c : s) n += c == '\n';
-    return n;
-  }
+  static std::string slurp(const std::string& p) { return ir2l::testing::slurp(p); }
+  static int lines(const std::string& s) { return ir2l::testing::count_lines(s); }
   // no output and no temporary left behind in the folder
   bool only_inputs_left(std::initializer_list<std::string> inputs) const {
     for (const auto& entry : fs::directory_iterator(dir_)) {

@@ -14,6 +14,8 @@
 #include <sstream>
 #include <string>
 
+#include "tests/csv_table.h"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -67,17 +69,8 @@ class PipelineCli : public ::testing::Test {
     const int status = std::system((command + " >" + out + " 2>" + err).c_str());
     return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
   }
-  static std::string slurp(const std::string& p) {
-    std::ifstream in(p);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-  }
-  static int lines(const std::string& s) {
-    int n = 0;
-    for (char c : s) n += c == '\n';
-    return n;
-  }
+  static std::string slurp(const std::string& p) { return ir2l::testing::slurp(p); }
+  static int lines(const std::string& s) { return ir2l::testing::count_lines(s); }
   void expect_error(const Result& r, int code, const std::string& needle) const {
     EXPECT_EQ(r.code, code) << r.err;
     EXPECT_EQ(lines(r.err), 1) << r.err;

@@ -31,11 +31,7 @@ struct Result {
   std::string out, err;
 };
 
-int count_lines(const std::string& s) {
-  int n = 0;
-  for (char c : s) n += c == '\n';
-  return n;
-}
+using ir2l::testing::count_lines;
 
 // DIR/sweep.csv parsed, without the wall-time column (the only one that differs between two runs)
 Table table_without_wall(const fs::path& dir) {
