@@ -236,40 +236,4 @@ TrainConfig ExperimentPreset::transfer(const std::string& target, std::uint64_t 
   return c;
 }
 
-std::vector<std::pair<std::string, std::string>> config_values(const TrainConfig& cfg) {
-  TrainConfig c = cfg;
-  std::vector<std::pair<std::string, std::string>> out;
-  for (const ConfigKey& k : config_keys(c)) {
-    std::ostringstream s;
-    std::visit(
-        [&](auto* p) {
-          using T = std::remove_pointer_t<decltype(p)>;
-          if constexpr (std::is_same_v<T, bool>)
-            s << (*p ? "true" : "false");
-          else if constexpr (std::is_same_v<T, float>) {
-            s.precision(9);
-            s << static_cast<double>(*p);
-          } else
-            s << *p;
-        },
-        k.value);
-    out.emplace_back(k.name, s.str());
-  }
-  return out;
-}
-
-std::string first_config_difference(const TrainConfig& a, const TrainConfig& b, const std::vector<std::string>& ignore,
-                                    std::string* a_value, std::string* b_value) {
-  const auto va = config_values(a), vb = config_values(b);
-  for (std::size_t i = 0; i < va.size() && i < vb.size(); ++i) {
-    if (std::find(ignore.begin(), ignore.end(), va[i].first) != ignore.end()) continue;
-    if (va[i].second != vb[i].second) {
-      if (a_value) *a_value = va[i].second;
-      if (b_value) *b_value = vb[i].second;
-      return va[i].first;
-    }
-  }
-  return "";
-}
-
 }  // namespace ir2l::rl

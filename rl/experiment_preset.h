@@ -73,12 +73,4 @@ class ExperimentPreset {
   std::map<std::string, std::vector<std::string>> set_;  // section -> "key=value" overrides
 };
 
-// a config's every key as text (config_keys order); for comparing resolved configs
-std::vector<std::pair<std::string, std::string>> config_values(const TrainConfig& c);
-
-// the first key whose value differs between two resolved configs, skipping `ignore`; "" if none.
-// *a_value / *b_value get the two values.
-std::string first_config_difference(const TrainConfig& a, const TrainConfig& b, const std::vector<std::string>& ignore,
-                                    std::string* a_value = nullptr, std::string* b_value = nullptr);
-
 }  // namespace ir2l::rl

@@ -129,6 +129,14 @@ std::string to_toml(TrainConfig& c);
 // key = default, doc lines (for --help)
 std::string describe_keys();
 
+// a config's every key as text (config_keys order); for comparing resolved configs
+std::vector<std::pair<std::string, std::string>> config_values(const TrainConfig& c);
+
+// the first key whose value differs between two resolved configs, skipping `ignore`; "" if none.
+// *a_value / *b_value get the two values.
+std::string first_config_difference(const TrainConfig& a, const TrainConfig& b, const std::vector<std::string>& ignore,
+                                    std::string* a_value = nullptr, std::string* b_value = nullptr);
+
 // the task this config trains on (task or task_preset, with fixed_buttons, hazards_num, episode_steps)
 sim::TaskParams resolve_task_params(const TrainConfig& c);
 

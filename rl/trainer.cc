@@ -6,7 +6,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <sstream>
 #include <nlohmann/json.hpp>
 
 #include "common/atomic_file.h"
@@ -57,22 +56,12 @@ bool looks_like_run(const fs::path& d) {
 void check_resume_config(const TrainConfig& cfg, const std::string& stored, const std::string& file) {
   TrainConfig a;
   apply_toml(a, stored, file);
-  a.updates = cfg.updates;
-  a.threads = cfg.threads;  // thread counts do not change what a run computes
-  a.rollout_threads = cfg.rollout_threads;
-  TrainConfig b = cfg;
-  const std::string sa = to_toml(a), sb = to_toml(b);
-  if (sa == sb) return;
-  // name the first key that differs
-  std::istringstream la(sa), lb(sb);
-  std::string x, y;
-  while (std::getline(la, x) && std::getline(lb, y))
-    if (x != y) {
-      const std::string key = x.substr(0, x.find(" ="));
-      throw ConfigError(file + ": the checkpoint's config differs from this one at '" + x + "' (this one: '" + y +
-                        "'); resume needs the same config (key '" + key + "')");
-    }
-  throw ConfigError(file + ": the checkpoint's config differs from this one (resume needs the same config)");
+  // updates may grow; thread counts do not change what a run computes
+  std::string there, here;
+  const std::string key = first_config_difference(a, cfg, {"updates", "threads", "rollout_threads"}, &there, &here);
+  if (!key.empty())
+    throw ConfigError(file + ": the checkpoint's config differs from this one: key '" + key + "' is " + there +
+                      " there, " + here + " here (resume needs the same config)");
 }
 
 struct UpdateRecord {
