@@ -8,10 +8,10 @@
 
 namespace ir2l::rl {
 
-void write_observation(const TrainConfig& cfg, const RunningMeanStd& rms, const float* raw, int ld_raw, int N, float* X,
-                       std::size_t ldx) {
-  if (cfg.normalize.obs) {
-    rms.normalize(raw, ld_raw, N, X, static_cast<int>(ldx), cfg.normalize.obs_clip);
+void write_observation(const NormalizeConfig& norm, const RunningMeanStd& rms, const float* raw, int ld_raw, int N,
+                       float* X, std::size_t ldx) {
+  if (norm.obs) {
+    rms.normalize(raw, ld_raw, N, X, static_cast<int>(ldx), norm.obs_clip);
     return;
   }
   for (int f = 0; f < sim::kObsDim; ++f)
@@ -20,7 +20,11 @@ void write_observation(const TrainConfig& cfg, const RunningMeanStd& rms, const 
 }
 
 AgentActor::AgentActor(const Agent& agent, const TrainConfig& cfg, int N)
-    : agent_(agent), cfg_(cfg), clip_modulation_(cfg.instinct.clip_modulation), plain_(cfg.plain()), N_(N) {
+    : agent_(agent),
+      normalize_(cfg.normalize),
+      clip_modulation_(cfg.instinct.clip_modulation),
+      plain_(cfg.plain()),
+      N_(N) {
   if (!agent.policy) throw std::invalid_argument("AgentActor: the agent has no policy");
   if (N <= 0) throw std::invalid_argument("AgentActor: N must be > 0");
   const auto uN = static_cast<std::size_t>(N);
@@ -35,7 +39,7 @@ AgentActor::AgentActor(const Agent& agent, const TrainConfig& cfg, int N)
 void AgentActor::act(const float* raw, int ld_raw, const kernels::NoiseKey* noise, const AgentActions& out) {
   const int N = N_;
   const auto uN = static_cast<std::size_t>(N);
-  write_observation(cfg_, agent_.obs_rms, raw, ld_raw, N, X_.data(), uN);
+  write_observation(normalize_, agent_.obs_rms, raw, ld_raw, N, X_.data(), uN);
   if (noise) {
     agent_.policy->actor_mean(X_.data(), N, N, mean_p_.data(), N, plain_);
     kernels::gaussian_sample(mean_p_.data(), N, agent_.policy->logstd(), kActionDim, N, *noise, a_p_.data(), N);

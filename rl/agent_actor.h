@@ -21,9 +21,9 @@ inline constexpr int kSerialWorlds = 64;
 inline int batch_threads(int worlds, int threads) { return worlds > kSerialWorlds ? threads : 1; }
 
 // rows 0..91 of X (leading dimension ldx) = the observation of N worlds (raw[f * ld_raw + w]),
-// normalized with `rms` and clipped when cfg.normalize.obs, else copied
-void write_observation(const TrainConfig& cfg, const RunningMeanStd& rms, const float* raw, int ld_raw, int N, float* X,
-                       std::size_t ldx);
+// normalized with `rms` and clipped when norm.obs, else copied
+void write_observation(const NormalizeConfig& norm, const RunningMeanStd& rms, const float* raw, int ld_raw, int N,
+                       float* X, std::size_t ldx);
 
 struct AgentActions {
   float* final_actions = nullptr;     // [2][ld]
@@ -44,7 +44,7 @@ class AgentActor {
 
  private:
   const Agent& agent_;
-  TrainConfig cfg_;
+  NormalizeConfig normalize_;
   bool clip_modulation_;
   bool plain_;
   int N_;

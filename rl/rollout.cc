@@ -37,7 +37,7 @@ namespace {
 void observe(const TrainConfig& cfg, Agent& agent, const float* raw, int stride, int N, bool update_stats, float* X,
              std::size_t ldx) {
   if (cfg.normalize.obs && update_stats) agent.obs_rms.update(raw, stride, N);
-  write_observation(cfg, agent.obs_rms, raw, stride, N, X, ldx);
+  write_observation(cfg.normalize, agent.obs_rms, raw, stride, N, X, ldx);
 }
 
 // a[A][N] = mean, or mean + σ·ε with ε keyed by (noise seed, world, step, stream)
