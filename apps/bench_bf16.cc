@@ -1,6 +1,7 @@
 #include "apps/bench_bf16.h"
 
-#include <chrono>
+#include "apps/bench_training.h"
+
 #include <string>
 #include <utility>
 
@@ -17,21 +18,10 @@ using nlohmann::json;
 // one paper-scale update (24 worlds x 9000 steps = 216,000 samples, 3x512, Task Goal policy):
 // rollout + PPO update, in the given precision and layout; seconds
 double paper_update_seconds(const Bf16BenchArgs& a, const char* precision, const char* layout) {
-  rl::TrainConfig cfg;
-  cfg.task = "goal";
-  cfg.threads = a.threads;
+  rl::TrainConfig cfg = bench_train_config(a.threads);
   cfg.precision = precision;
   cfg.rollout_layout = layout;
-  cfg.eval_episodes = 0;
-  cfg.final_eval_episodes = 0;
-  cfg.status_every = 0;
-  rl::validate(cfg);
-  rl::Agent agent = rl::build_agent(cfg);
-  rl::RunState state;
-  state.adam.reset(*agent.policy);
-  const auto t0 = std::chrono::steady_clock::now();
-  rl::train_in_memory(cfg, agent, state, 1);
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return time_training(cfg, 1).seconds;
 }
 
 }  // namespace

@@ -20,6 +20,7 @@
 #include "git_revision.h"  // generated at build time (cmake/GitRevision.cmake)
 #include "apps/bench_bf16.h"
 #include "apps/bench_report.h"
+#include "apps/bench_training.h"
 #include "apps/commands.h"
 #include "apps/rollout_loop.h"
 #include "common/atomic_file.h"
@@ -350,25 +351,13 @@ void run_bench(const BenchArgs& a) {
     // fast and the plain twin (TrainConfig::implementation = "plain": every kernel's plain twin and
     // the plain env step) on the same config and seed
     auto train_once = [&](int width, int worlds, int steps, int updates, bool plain) {
-      rl::TrainConfig cfg;
-      cfg.task = "goal";
-      cfg.threads = a.threads;
+      rl::TrainConfig cfg = bench_train_config(a.threads);
       cfg.worlds = worlds;
       cfg.steps_per_update = steps;
       cfg.network.hidden_width = width;
-      cfg.eval_episodes = 0;
-      cfg.final_eval_episodes = 0;
-      cfg.status_every = 0;
       cfg.implementation = plain ? "plain" : "fast";
-      rl::Agent agent = rl::build_agent(cfg);
-      rl::RunState state;
-      state.adam.reset(*agent.policy);
-      const auto t0 = std::chrono::steady_clock::now();
-      const rl::RunCounters c = rl::train_in_memory(cfg, agent, state, updates);
-      const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      // the forward FLOPs of one sample through the policy's actor and critic, from their layout
-      const double fwd = agent.policy->actor.flops_per_sample() + agent.policy->critic.flops_per_sample();
-      return std::tuple<double, double, double>{c.samples / dt, dt, fwd};
+      const TimedTraining t = time_training(cfg, updates);
+      return std::tuple<double, double, double>{t.samples / t.seconds, t.seconds, t.forward_flops_per_sample};
     };
     auto train_rate = [&](const char* size, const char* label, int width, int worlds, int steps, int updates) {
       bench_progress(std::string("end-to-end training, ") + label + ", fast");
