@@ -30,10 +30,11 @@ struct RolloutArgs {
   int compress = 0, flush_every = 1000;
   int record_worlds = 0;  // with --out: record worlds 0 .. record_worlds-1 (0: every world)
   bool overwrite = false, baseline = false;
-  bool scene = false;       // with --out: add the group `scene` (hazards, buttons, goal, box per row)
-  std::string checkpoint;   // non-empty: the agent of this checkpoint acts (instead of --policy)
-  bool sample = false;      // with --checkpoint: draw the policy action from its Gaussian
-  bool task_given = false;  // --task or --preset on the command line (else the checkpoint's task)
+  bool scene = false;          // with --out: add the group `scene` (hazards, buttons, goal, box per row)
+  std::string checkpoint;      // non-empty: the agent of this checkpoint acts (instead of --policy)
+  bool sample = false;         // with --checkpoint: draw the policy action from its Gaussian
+  std::string instinct_input;  // with --checkpoint: current | lagged ("": the checkpoint's eval_instinct_input)
+  bool task_given = false;     // --task or --preset on the command line (else the checkpoint's task)
 };
 
 // the worlds written with --out: 0 .. recorded_worlds-1
@@ -64,6 +65,7 @@ std::string config_json(const RolloutArgs& args, const sim::TaskParams& params, 
     j["checkpoint_config"] = loaded->state.config_text;
     j["agent"] = loaded->agent.instinct ? "policy + instinct" : "policy";
     j["policy_action"] = args.sample ? "sampled" : "mean";
+    j["instinct_input"] = loaded->cfg.eval_instinct_input;
   }
   j["mode"] = args.mode;
   j["worlds"] = args.worlds;
@@ -91,6 +93,10 @@ void run_rollout(const RolloutArgs& args) {
     throw std::invalid_argument("--threads must be >= 0 (got " + std::to_string(args.threads) + ")");
   if (args.policy != "random") throw std::invalid_argument("unknown --policy '" + args.policy + "' (expected random)");
   if (args.sample && args.checkpoint.empty()) throw std::invalid_argument("--sample needs --checkpoint");
+  if (!args.instinct_input.empty() && args.checkpoint.empty())
+    throw std::invalid_argument("--instinct-input needs --checkpoint");
+  if (!args.instinct_input.empty() && args.instinct_input != "current" && args.instinct_input != "lagged")
+    throw std::invalid_argument("--instinct-input: unknown '" + args.instinct_input + "' (expected current or lagged)");
   if (args.mode != "fast" && args.mode != "plain")
     throw std::invalid_argument("unknown --mode '" + args.mode + "' (expected fast or plain)");
   if (args.compress < 0 || args.compress > 9)
@@ -106,6 +112,7 @@ void run_rollout(const RolloutArgs& args) {
   const int threads = args.threads > 0 ? args.threads : omp_get_max_threads();
   std::unique_ptr<LoadedAgent> loaded;
   if (!args.checkpoint.empty()) loaded = std::make_unique<LoadedAgent>(load_agent(args.checkpoint, threads));
+  if (loaded && !args.instinct_input.empty()) loaded->cfg.eval_instinct_input = args.instinct_input;
   // the checkpoint's own task unless --task / --preset name another
   const sim::TaskParams params =
       loaded && !args.task_given ? rl::resolve_task_params(loaded->cfg) : resolve_task(args.task, args.preset);
@@ -183,6 +190,9 @@ void add_rollout_command(CLI::App& app) {
                   "Let the agent of this checkpoint act (policy mean, instinct and modulation as in evaluation)")
       ->excludes(policy);
   cmd->add_flag("--sample", args->sample, "With --checkpoint: draw the policy action from its Gaussian (seeded)");
+  cmd->add_option("--instinct-input", args->instinct_input,
+                  "With --checkpoint: the instinct's action input, current or lagged (the previous step's, 0 at the "
+                  "first); default: the checkpoint's eval_instinct_input (current)");
   cmd->add_option("--threads", args->threads, "OpenMP threads (0: all cores)")->capture_default_str();
   cmd->add_option("--seed", args->seed, "Seed of layouts and actions")->capture_default_str();
   cmd->add_option("--mode", args->mode, "Step implementation: fast (SIMD blocks) or plain (the scalar twin)")

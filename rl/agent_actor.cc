@@ -24,6 +24,7 @@ AgentActor::AgentActor(const Agent& agent, const TrainConfig& cfg, int N)
       normalize_(cfg.normalize),
       clip_modulation_(cfg.instinct.clip_modulation),
       plain_(cfg.plain()),
+      lagged_(cfg.eval_lagged_instinct()),
       N_(N) {
   if (!agent.policy) throw std::invalid_argument("AgentActor: the agent has no policy");
   if (N <= 0) throw std::invalid_argument("AgentActor: N must be > 0");
@@ -34,6 +35,7 @@ AgentActor::AgentActor(const Agent& agent, const TrainConfig& cfg, int N)
   o_.assign(kInstinctOutDim * uN, 0.0f);
   a_f_.assign(kActionDim * uN, 0.0f);
   m_.assign(uN, 1.0f);
+  if (lagged_) a_prev_.assign(kActionDim * uN, 0.0f);
 }
 
 void AgentActor::act(const float* raw, int ld_raw, const kernels::NoiseKey* noise, const AgentActions& out) {
@@ -47,12 +49,15 @@ void AgentActor::act(const float* raw, int ld_raw, const kernels::NoiseKey* nois
     agent_.policy->actor_mean(X_.data(), N, N, a_p_.data(), N, plain_);
   }
   if (agent_.instinct) {
-    std::memcpy(X_.data() + sim::kObsDim * uN, a_p_.data(), sizeof(float) * kActionDim * uN);  // current action
+    // the current action, or the previous call's (lagged)
+    const float* a_in = lagged_ ? a_prev_.data() : a_p_.data();
+    std::memcpy(X_.data() + sim::kObsDim * uN, a_in, sizeof(float) * kActionDim * uN);
     agent_.instinct->actor_mean(X_.data(), N, N, o_.data(), N, plain_);
     compose_actions(a_p_.data(), o_.data(), N, N, clip_modulation_, a_f_.data(), m_.data());
   } else {
     std::memcpy(a_f_.data(), a_p_.data(), sizeof(float) * kActionDim * uN);
   }
+  if (lagged_) std::memcpy(a_prev_.data(), a_p_.data(), sizeof(float) * kActionDim * uN);
   const auto ld = static_cast<std::size_t>(out.ld);
   for (std::size_t j = 0; j < kActionDim; ++j) {
     if (out.final_actions) std::memcpy(out.final_actions + j * ld, a_f_.data() + j * uN, sizeof(float) * uN);

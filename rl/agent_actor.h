@@ -2,7 +2,10 @@
 // MODEL.md §8.5 (the authors' EvalActorCritic): the observation normalized with the frozen training
 // statistics, the policy mean a_P (or, with `sample`, a draw from its Gaussian), the instinct mean
 // o = (a_I, m_raw) on s ⊕ a_P (the current action), a_F = m·a_P + (1 − m)·a_I (composition.h).
-// Without an instinct a_F = a_P, a_I = 0, m = 1. Used by rl::evaluate and `ir2l rollout --checkpoint`.
+// With `eval_instinct_input = "lagged"` the instinct sees instead the a_P of the previous act() call
+// (0 at the first call, never reset at an episode's end), as the training rollout composes with
+// `instinct.lagged_action` (rl/rollout.cc). Without an instinct a_F = a_P, a_I = 0, m = 1. Used by
+// rl::evaluate and `ir2l rollout --checkpoint`.
 #pragma once
 
 #include <cstdint>
@@ -47,8 +50,10 @@ class AgentActor {
   NormalizeConfig normalize_;
   bool clip_modulation_;
   bool plain_;
+  bool lagged_;  // eval_instinct_input = "lagged"
   int N_;
   AlignedVector<float> X_, mean_p_, a_p_, o_, a_f_, m_;
+  AlignedVector<float> a_prev_;  // lagged: the previous call's a_P [2][N], 0 before the first
 };
 
 }  // namespace ir2l::rl

@@ -150,6 +150,9 @@ std::vector<ConfigKey> config_keys(TrainConfig& c) {
       key("eval_episodes", &c.eval_episodes, 0, 100000,
           "deterministic evaluation episodes after each update (MODEL.md §8.5: 1)"),
       key("final_eval_episodes", &c.final_eval_episodes, 0, 100000, "final evaluation episodes (MODEL.md §8.5: 50)"),
+      choice("eval_instinct_input", &c.eval_instinct_input, {"current", "lagged"},
+             "instinct's action input in evaluation: current policy mean (MODEL.md §8.5) or lagged (previous "
+             "step's, 0 at the first, as in training)"),
       key("status_every", &c.status_every, 0, 1e7, "print a status line every k updates (0: never)"),
       key("network.hidden_layers", &n.hidden_layers, 1, 16, "hidden layers per tower (MODEL.md §4: 3)"),
       key("network.hidden_width", &n.hidden_width, 1, 8192, "units per hidden layer (MODEL.md §4: 512)"),

@@ -95,6 +95,11 @@ struct TrainConfig {
   std::string instinct_checkpoint;  // policy phase: the frozen instinct (IR²L transfer)
   int eval_episodes = 1;            // deterministic episodes after every update (MODEL.md §8.5)
   int final_eval_episodes = 50;
+  // the instinct's action input in deterministic evaluation (rl/agent_actor.h): "current" = the policy
+  // mean of this step (the authors' EvalActorCritic, MODEL.md §8.5); "lagged" = the previous step's
+  // policy action, 0 at the first step, as the training rollout composes with instinct.lagged_action
+  std::string eval_instinct_input = "current";
+  bool eval_lagged_instinct() const { return eval_instinct_input == "lagged"; }
   int status_every = 1;  // status line every k updates (0: none)
 
   NetworkConfig network;

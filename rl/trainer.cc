@@ -283,9 +283,11 @@ TrainResult train(TrainConfig cfg, const TrainOptions& opt) {
                        {"costs", res.final_eval.costs},
                        {"lengths", res.final_eval.lengths},
                        {"modulation", res.final_eval.modulation},
+                       {"goals", res.final_eval.goals},
                        {"mean_return", res.final_eval.mean_return()},
                        {"median_return", quantile(res.final_eval.returns, 0.5)},
                        {"mean_cost", res.final_eval.mean_cost()},
+                       {"mean_goals", res.final_eval.mean_goals()},
                        {"training_collisions", state.counters.collisions},
                        {"training_samples", state.counters.samples},
                        {"wall_s", state.counters.wall_s}};

@@ -134,6 +134,33 @@ TEST_F(PipelineCli, StagesMissingStageFailedRunEvalAndConfigs) {
   r = run(base + " --only phase2,transfer");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(fs::exists(path("p/summary.json")));
+  // the goal events of the final evaluation, and ir2l eval of the same checkpoint: the same episodes
+  // with the default (current) instinct input; lagged; the policy alone
+  {
+    const std::string run_dir = path("p/buttons/ir2l/seed1");
+    const nlohmann::json fe = nlohmann::json::parse(slurp(run_dir + "/final_eval.json"));
+    ASSERT_EQ(fe["goals"].size(), 2u);
+    EXPECT_DOUBLE_EQ(fe["mean_goals"].get<double>(), (fe["goals"][0].get<double>() + fe["goals"][1].get<double>()) / 2);
+    const std::string eval = "eval --checkpoint " + run_dir + "/checkpoint.bin --episodes 2 --json --threads 1";
+    r = run(eval);
+    ASSERT_EQ(r.code, 0) << r.err;
+    nlohmann::json e = nlohmann::json::parse(r.out);
+    EXPECT_EQ(e["instinct_input"], "current");
+    EXPECT_EQ(e["returns"], fe["returns"]);
+    EXPECT_EQ(e["costs"], fe["costs"]);
+    EXPECT_EQ(e["goals"], fe["goals"]);
+    EXPECT_EQ(e["modulations"], fe["modulation"]);
+    EXPECT_TRUE(e["goal"].contains("fraction_of_episodes"));
+    r = run(eval + " --instinct-input lagged");
+    ASSERT_EQ(r.code, 0) << r.err;
+    e = nlohmann::json::parse(r.out);
+    EXPECT_EQ(e["instinct_input"], "lagged");
+    EXPECT_EQ(e["agent"], "policy + instinct");
+    r = run(eval + " --no-instinct");
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(nlohmann::json::parse(r.out)["agent"], "policy only");
+    expect_error(run(eval + " --instinct-input later"), 2, "later");
+  }
   // analysis/compare_methods.py: textbook values, and the same statistics as summary.json's
   if (std::system("/usr/bin/python3 -c 'import numpy' 2>/dev/null") == 0) {
     const std::string check = "/usr/bin/python3 " + std::string(IR2L_APPS_TEST_DIR) + "/compare_methods_check.py " +
