@@ -46,12 +46,12 @@ io::MetricsTable read_progress_csv(const fs::path& p) {
 }
 
 // the rows a resumed run keeps: metrics.h5's when it has them all, else progress.csv's
-io::MetricsTable kept_rows(const fs::path& dir, int done) {
+io::MetricsTable kept_rows(const fs::path& dir, int done, const std::vector<std::string>& columns) {
   if (done <= 0) return {};
   const auto want = static_cast<std::size_t>(done);
   try {
     io::MetricsTable t = io::read_metrics((dir / "metrics.h5").string());
-    if (t.columns == rl::progress_columns() && t.rows() >= want) {
+    if (t.columns == columns && t.rows() >= want) {
       t.truncate(want);
       return t;
     }
@@ -142,8 +142,12 @@ void RunRecorder::start(const std::string& run_dir, int done_updates) {
   config_text_ = read_text_file<std::runtime_error>((dir / "config.toml").string());
   std::error_code ec;
   if (done_updates == 0) fs::remove_all(dir / "rollouts", ec);  // a new run: none of an earlier one
-  metrics_ = std::make_unique<io::MetricsWriter>((dir / "metrics.h5").string(), rl::progress_columns(),
-                                                 kept_rows(dir, done_updates), config_text_, opt_.git_revision);
+  // the run's progress.csv columns (PPO-Lagrangian adds some, rl/progress_log.h)
+  rl::TrainConfig cfg;
+  rl::apply_toml(cfg, config_text_, (dir / "config.toml").string());
+  const std::vector<std::string>& columns = rl::progress_columns(cfg.lagrangian_on());
+  metrics_ = std::make_unique<io::MetricsWriter>(
+      (dir / "metrics.h5").string(), columns, kept_rows(dir, done_updates, columns), config_text_, opt_.git_revision);
 }
 
 rl::RolloutObserver* RunRecorder::rollout_observer(int update) {

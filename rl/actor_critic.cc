@@ -22,6 +22,10 @@ bool finite(const AlignedVector<float>& p) {
 
 }  // namespace
 
+kernels::Mlp value_tower(const TowerShape& shape) {
+  return kernels::Mlp(sizes(shape, 1), kernels::Activation::kTanh, kernels::Activation::kIdentity);
+}
+
 ActorCritic::ActorCritic(const TowerShape& shape, float sigma0)
     : actor(sizes(shape, shape.output), kernels::Activation::kTanh, kernels::Activation::kTanh, shape.output),
       critic(sizes(shape, 1), kernels::Activation::kTanh, kernels::Activation::kIdentity),

@@ -20,6 +20,10 @@ struct TowerShape {
   bool operator==(const TowerShape&) const = default;
 };
 
+// a value tower of `shape` (hidden Tanh layers, Linear -> 1): the critic's form, also PPO-Lagrangian's
+// cost critic (Agent::cost_critic)
+kernels::Mlp value_tower(const TowerShape& shape);
+
 class ActorCritic {
  public:
   ActorCritic(const TowerShape& shape, float sigma0);

@@ -11,6 +11,7 @@ namespace ir2l::rl {
 namespace {
 
 constexpr char kMagic[8] = {'I', 'R', '2', 'L', 'C', 'K', 'P', 'T'};
+constexpr std::uint32_t kLagrangianTag = 0x5247414c;  // "LAGR": the optional PPO-Lagrangian section
 
 std::uint64_t fnv1a(const std::string& s) {
   std::uint64_t h = 1469598103934665603ull;
@@ -133,6 +134,13 @@ void AdamState::reset(const ActorCritic& net) {
   v_actor.assign(net.actor.params.size(), 0.0f);
   m_critic.assign(net.critic.params.size(), 0.0f);
   v_critic.assign(net.critic.params.size(), 0.0f);
+  m_cost.clear();
+  v_cost.clear();
+}
+
+void AdamState::reset_cost(const kernels::Mlp& cost_critic) {
+  m_cost.assign(cost_critic.params.size(), 0.0f);
+  v_cost.assign(cost_critic.params.size(), 0.0f);
 }
 
 void save_checkpoint(const std::string& path, const Agent& agent, const RunState& state) {
@@ -153,6 +161,16 @@ void save_checkpoint(const std::string& path, const Agent& agent, const RunState
   w.vec(state.adam.v_critic);
   write_rms(w, agent.obs_rms);
   write_rms(w, agent.ret_rms);
+  if (agent.cost_critic) {
+    w.pod<std::uint32_t>(kLagrangianTag);
+    w.vec(agent.cost_critic->params);
+    w.vec(state.adam.m_cost);
+    w.vec(state.adam.v_cost);
+    w.pod<double>(state.lagrange.lambda);
+    w.pod<double>(state.lagrange.m);
+    w.pod<double>(state.lagrange.v);
+    w.pod<std::int64_t>(state.lagrange.step);
+  }
 
   AtomicFile f(path, /*overwrite=*/true);
   std::ostream& o = f.stream();
@@ -209,6 +227,18 @@ void load_checkpoint(const std::string& path, Agent& agent, RunState& state) {
   if (!a.policy) throw CheckpointError(path + ": holds no policy network");
   read_rms(r, a.obs_rms, sim::kObsDim, path);
   read_rms(r, a.ret_rms, 1, path);
+  if (!r.at_end()) {
+    if (r.pod<std::uint32_t>() != kLagrangianTag) throw CheckpointError(path + ": trailing data after the payload");
+    const ActorCritic& p = *a.policy;
+    a.cost_critic.emplace(value_tower(p.shape()));
+    r.vec(a.cost_critic->params, a.cost_critic->params.size(), "cost critic");
+    r.vec(s.adam.m_cost, a.cost_critic->params.size(), "cost critic's Adam m");
+    r.vec(s.adam.v_cost, a.cost_critic->params.size(), "cost critic's Adam v");
+    s.lagrange.lambda = r.pod<double>();
+    s.lagrange.m = r.pod<double>();
+    s.lagrange.v = r.pod<double>();
+    s.lagrange.step = r.pod<std::int64_t>();
+  }
   if (!r.at_end()) throw CheckpointError(path + ": trailing data after the payload");
   // the towers compute in the precision they were trained in (the stored config's `precision`)
   kernels::Precision p = kernels::Precision::kFp32;
@@ -219,6 +249,7 @@ void load_checkpoint(const std::string& path, Agent& agent, RunState& state) {
   }
   for (auto* net : {&a.policy, &a.instinct})
     if (*net) (*net)->set_precision(p);
+  if (a.cost_critic) a.cost_critic->precision = p;
   agent = std::move(a);
   state = std::move(s);
 }

@@ -1,7 +1,10 @@
 // Checkpoints: a versioned binary format with a checksum, written atomically (temp file + rename).
 //   "IR2LCKPT" | u32 version | u64 payload bytes | u64 FNV-1a 64 of the payload | payload
 // The payload holds the resolved config text, the counters, both networks (shape + params), the
-// Adam moments and step, and the observation / return statistics (little-endian, as written).
+// Adam moments and step, and the observation / return statistics (little-endian, as written); a
+// PPO-Lagrangian run appends a section: u32 "LAGR" tag, the cost critic's params (the policy's
+// critic shape) and Adam moments, lambda and its Adam state (m, v as f64, step as i64). Checkpoints
+// without it (every other run) are the same bytes as before the section existed.
 // Loading refuses a wrong magic, another version, a truncated file or a checksum mismatch with
 // CheckpointError("<file>: <what>"). The loaded towers get the precision of the stored config
 // (`precision`, "fp32" when absent): a checkpoint records the precision it was trained in.

@@ -24,22 +24,35 @@ struct UpdateStats {
   double loss_pi = 0, loss_v = 0, entropy = 0, loss_total = 0;
   double clip_fraction = 0, approx_kl = 0, grad_norm = 0;
   double return_mean = 0, value_mean = 0, adv_raw_mean = 0;
+  double loss_vc = 0, cost_return_mean = 0, cost_value_mean = 0;  // PPO-Lagrangian only
   int gradient_steps = 0;
+};
+
+// PPO-Lagrangian's part of an update (rl/lagrangian.h): the cost critic V_c, trained with the reward
+// critic's value loss (same form and coefficient, one more term of the total loss, in the same
+// optimizer and gradient-norm clip), and lambda of the policy's advantage (A_r - lambda A_c)/(1 + lambda).
+// The cost returns and advantages are those of the rewards (same code, on buf.costs and V_c).
+struct CostTerms {
+  kernels::Mlp* critic = nullptr;
+  double lambda = 0;
 };
 
 class PpoUpdater {
  public:
   // plain: every kernel's plain twin (TrainConfig::implementation = "plain")
   explicit PpoUpdater(bool plain = false) : plain_(plain) {}
-  UpdateStats update(const PpoHyper& hp, ActorCritic& net, AdamState& adam, RolloutBuffer& buf, std::uint64_t seed);
+  // cost: PPO-Lagrangian (buf.has_cost(), adam's cost moments); null: PPO
+  UpdateStats update(const PpoHyper& hp, ActorCritic& net, AdamState& adam, RolloutBuffer& buf, std::uint64_t seed,
+                     const CostTerms* cost = nullptr);
   // optional: sees each minibatch's assembled gradient (net's grads, log-std included) before the
   // norm clip and the Adam step (the finite-difference test reads it)
   std::function<void(const ActorCritic& net)> on_gradient;
 
  private:
   void ensure(int chunk, int D, int A);
-  kernels::TowerActivations actor_acts_, critic_acts_;
+  kernels::TowerActivations actor_acts_, critic_acts_, cost_acts_;
   AlignedVector<float> X_, act_, logp_old_, adv_, ret_, vold_, logp_, dlogp_, dvalue_, dmean_;
+  AlignedVector<float> cret_, cvold_, dcost_;
   std::vector<std::uint32_t> perm_;
   bool plain_ = false;
 };

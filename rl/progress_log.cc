@@ -8,7 +8,7 @@
 
 namespace ir2l::rl {
 
-const std::vector<std::string>& progress_columns() {
+const std::vector<std::string>& progress_columns(bool lagrangian) {
   static const std::vector<std::string> cols = {"Train/Epoch",
                                                 "Metrics/EpRet",
                                                 "Metrics/EpCost",
@@ -37,12 +37,18 @@ const std::vector<std::string>& progress_columns() {
                                                 "Time/Total",
                                                 "Time/FPS",
                                                 "TotalEnvSteps"};
-  return cols;
+  static const std::vector<std::string> lag_cols = [] {
+    std::vector<std::string> c = cols;
+    for (const char* n : {"Lagrangian/Lambda", "Lagrangian/EpCost", "Loss/Loss_vc", "Value/CostValue"}) c.push_back(n);
+    return c;
+  }();
+  return lagrangian ? lag_cols : cols;
 }
 
-ProgressLog::ProgressLog(const std::string& path, int keep_rows) : path_(path) {
+ProgressLog::ProgressLog(const std::string& path, int keep_rows, bool lagrangian) : path_(path) {
   std::string header;
-  for (std::size_t i = 0; i < progress_columns().size(); ++i) header += (i ? "," : "") + progress_columns()[i];
+  const std::vector<std::string>& columns = progress_columns(lagrangian);
+  for (std::size_t i = 0; i < columns.size(); ++i) header += (i ? "," : "") + columns[i];
   if (keep_rows >= 0) {
     std::ifstream in(path);
     std::string line, kept;

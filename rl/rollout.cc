@@ -15,7 +15,7 @@
 
 namespace ir2l::rl {
 
-void RolloutBuffer::resize(int steps, int worlds, int dim, int adim) {
+void RolloutBuffer::resize(int steps, int worlds, int dim, int adim, bool with_cost) {
   T = steps;
   N = worlds;
   D = dim;
@@ -28,6 +28,11 @@ void RolloutBuffer::resize(int steps, int worlds, int dim, int adim) {
   masks.assign(ld(), 1.0f);
   returns.assign(samples(), 0.0f);
   adv.assign(samples(), 0.0f);
+  const std::size_t n_cost = with_cost ? samples() : 0;
+  costs.assign(n_cost, 0.0f);
+  cost_returns.assign(n_cost, 0.0f);
+  cost_adv.assign(n_cost, 0.0f);
+  cost_values.assign(with_cost ? ld() : 0, 0.0f);
 }
 
 namespace {
@@ -62,7 +67,8 @@ RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task
   const bool with_instinct = agent.instinct.has_value();
   ActorCritic& policy = *agent.policy;
   ActorCritic& trained = trained_net(agent, cfg);
-  buf.resize(T, N, trained.shape().input, trained.action_dim());
+  const bool with_cost = agent.cost_critic.has_value();
+  buf.resize(T, N, trained.shape().input, trained.action_dim(), with_cost);
   const std::size_t ld = buf.ld(), TN = buf.samples();
   const auto uN = static_cast<std::size_t>(N);
 
@@ -193,6 +199,7 @@ RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task
       const float r = train_instinct ? instinct_reward(cfg.instinct.reward, r_norm[uw], h, m[uw])
                                      : transfer_reward(r_norm[uw], h, cfg.hazard_penalty);
       buf.rewards[col + uw] = r;
+      if (with_cost) buf.costs[col + uw] = h;
       buf.masks[next + uw] = done[uw] ? 0.0f : 1.0f;
       st.collisions += h;
       st.raw_reward += reward[uw];
@@ -229,6 +236,15 @@ RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task
   for (std::size_t c0 = 0; c0 < ld; c0 += block)
     trained.value(buf.inputs.data() + c0, static_cast<int>(ld), static_cast<int>(std::min(block, ld - c0)),
                   buf.values.data() + c0, plain);
+  if (with_cost)
+    for (std::size_t c0 = 0; c0 < ld; c0 += block) {
+      const int nc = static_cast<int>(std::min(block, ld - c0));
+      float* y = buf.cost_values.data() + c0;
+      if (plain)
+        kernels::tower_infer_plain(*agent.cost_critic, buf.inputs.data() + c0, static_cast<int>(ld), nc, y, nc);
+      else
+        kernels::tower_infer(*agent.cost_critic, buf.inputs.data() + c0, static_cast<int>(ld), nc, y, nc);
+    }
   return st;
 }
 

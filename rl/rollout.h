@@ -26,8 +26,12 @@ struct RolloutBuffer {
   AlignedVector<float> rewards;       // [T·N]
   AlignedVector<float> masks;         // [(T+1)·N]: masks[(t+1)·N + w] = 0 if world w was done after step t
   AlignedVector<float> returns, adv;  // [T·N]
+  // PPO-Lagrangian only (empty otherwise): the cost c = h per step, V_c, its returns and advantages
+  AlignedVector<float> costs, cost_returns, cost_adv;  // [T·N]
+  AlignedVector<float> cost_values;                    // [(T+1)·N]
 
-  void resize(int T, int N, int D, int A);
+  void resize(int T, int N, int D, int A, bool with_cost = false);
+  bool has_cost() const { return !costs.empty(); }
   std::size_t samples() const { return static_cast<std::size_t>(T) * static_cast<std::size_t>(N); }
   std::size_t ld() const { return static_cast<std::size_t>(T + 1) * static_cast<std::size_t>(N); }
 };
@@ -48,6 +52,7 @@ inline ActorCritic& trained_net(Agent& a, const TrainConfig& c) {
   return c.trains_instinct() ? *a.instinct : *a.policy;
 }
 
+// a PPO-Lagrangian agent (agent.cost_critic) also fills the cost buffers: c = h, V_c(s_t) for t = 0..T.
 // observer (optional): sees every env step (recording); the results do not depend on it
 RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task, Agent& agent, int update,
                              RolloutBuffer& buf, RolloutObserver* observer = nullptr);

@@ -115,7 +115,11 @@ std::vector<ConfigKey> config_keys(TrainConfig& c) {
   auto& p = c.ppo;
   auto& z = c.normalize;
   auto& i = c.instinct;
+  auto& g = c.lagrangian;
   return {
+      choice("algorithm", &c.algorithm, {"ppo", "ppo_lagrangian"},
+             "ppo: PPO on the reward (MODEL.md §7); ppo_lagrangian: PPO-Lagrangian, the hazard indicator h as "
+             "a cost with its own critic and a learned multiplier (a baseline beyond the paper, docs/TRAINING.md)"),
       choice("phase", &c.phase, {"policy", "instinct"},
              "what is trained: the task policy (Phase 1, transfer, baselines) or the instinct (Phase 2), MODEL.md §8"),
       choice("task", &c.task, {"goal", "buttons", "push"}, "task (MODEL.md §1A)"),
@@ -198,6 +202,13 @@ std::vector<ConfigKey> config_keys(TrainConfig& c) {
           "frozen policy acts with its mean in Phase 2 (MODEL.md §10 #4: false)"),
       key("instinct.deterministic_instinct", &i.deterministic_instinct, 0, 0,
           "frozen instinct acts with its mean in transfer (MODEL.md §10 #5: false)"),
+      key("lagrangian.cost_limit", &g.cost_limit, 0, kBig,
+          "ppo_lagrangian: episode cost limit d of J_c <= d (25, Safety-Gymnasium's for 1000-step episodes)"),
+      key("lagrangian.lambda_init", &g.lambda_init, 0, kBig, "ppo_lagrangian: initial multiplier (OmniSafe: 0.001)"),
+      key("lagrangian.lambda_lr", &g.lambda_lr, 0, 10,
+          "ppo_lagrangian: Adam learning rate of lambda (OmniSafe: 0.035)"),
+      key("lagrangian.lambda_max", &g.lambda_max, -1, kBig,
+          "ppo_lagrangian: upper clamp of lambda (-1: none, OmniSafe's default)"),
   };
 }
 
@@ -270,6 +281,12 @@ void validate(TrainConfig& c) {
     c.instinct.reward.form = InstinctRewardForm::code;
   else
     throw ConfigError("key 'instinct.reward_form': unknown form '" + c.instinct.reward_form + "'");
+  if (c.lagrangian.lambda_max < 0 && c.lagrangian.lambda_max != -1.0f)
+    throw ConfigError("key 'lagrangian.lambda_max': expected -1 (no bound) or a value >= 0");
+  if (c.lagrangian.lambda_max >= 0 && c.lagrangian.lambda_init > c.lagrangian.lambda_max)
+    throw ConfigError("key 'lagrangian.lambda_init': above lagrangian.lambda_max");
+  if (c.lagrangian_on() && c.trains_instinct())
+    throw ConfigError("key 'algorithm': ppo_lagrangian trains a task policy (phase = \"policy\"), not the instinct");
   if (c.trains_instinct() && c.policy_checkpoint.empty())
     throw ConfigError("key 'policy_checkpoint': the instinct phase needs the frozen policy's checkpoint");
   if (c.trains_instinct() && !c.instinct_checkpoint.empty())

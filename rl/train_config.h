@@ -64,7 +64,18 @@ struct InstinctConfig {
   bool deterministic_instinct = false;  // MODEL.md §10 #5 (transfer)
 };
 
+// PPO-Lagrangian (OmniSafe's PPOLag, docs/TRAINING.md "PPO-Lagrangian"): the hazard indicator h is a
+// cost with its own critic; lambda >= 0 is trained by Adam on -lambda (J_c - cost_limit) once per update
+struct LagrangianConfig {
+  float cost_limit = 25.0f;    // episode cost limit d (Safety-Gymnasium's usual 25 for 1000 steps)
+  float lambda_init = 0.001f;  // OmniSafe's lagrangian_multiplier_init
+  float lambda_lr = 0.035f;    // OmniSafe's lambda_lr (Adam)
+  float lambda_max = -1.0f;    // upper clamp of lambda; -1: none
+};
+
 struct TrainConfig {
+  // "ppo": PPO on the reward; "ppo_lagrangian": PPO-Lagrangian with the hazard indicator as a cost
+  std::string algorithm = "ppo";
   std::string phase = "policy";  // "policy": train the task policy; "instinct": Phase 2
   std::string task = "goal";     // goal | buttons | push
   std::string task_preset;       // TOML task preset (data/tasks); overrides `task`
@@ -106,7 +117,9 @@ struct TrainConfig {
   PpoHyper ppo;
   NormalizeConfig normalize;
   InstinctConfig instinct;
+  LagrangianConfig lagrangian;
 
+  bool lagrangian_on() const { return algorithm == "ppo_lagrangian"; }
   bool trains_instinct() const { return phase == "instinct"; }
   // env samples the run trains on: updates x worlds x steps per update
   double total_samples() const {

@@ -68,7 +68,17 @@ struct UpdateRecord {
   RolloutStats roll;
   UpdateStats upd;
   double t_roll = 0, t_upd = 0;
+  double lambda = 0, mean_episode_cost = 0;  // PPO-Lagrangian
 };
+
+// the optimizer state of a new run: the trained net's Adam moments, PPO-Lagrangian's cost critic and lambda
+void start_optimizer(const TrainConfig& cfg, Agent& agent, RunState& state) {
+  state.adam.reset(trained_net(agent, cfg));
+  if (agent.cost_critic) {
+    state.adam.reset_cost(*agent.cost_critic);
+    state.lagrange = lagrange_start(cfg.lagrangian);
+  }
+}
 
 UpdateRecord run_update(const TrainConfig& cfg, const sim::TaskParams& task, Agent& agent, RunState& state,
                         RolloutBuffer& buf, PpoUpdater& ppo, TrainObserver* observer = nullptr) {
@@ -78,9 +88,18 @@ UpdateRecord run_update(const TrainConfig& cfg, const sim::TaskParams& task, Age
   r.roll = collect_rollout(cfg, task, agent, u, buf, observer ? observer->rollout_observer(u + 1) : nullptr);
   r.t_roll = seconds_since(t0);
   t0 = Clock::now();
+  CostTerms cost;
+  if (cfg.lagrangian_on()) {
+    // lambda first (OmniSafe PPOLag): from the rollout's finished episodes; kept when none finished
+    r.mean_episode_cost = r.roll.episode_cost / std::max(1, r.roll.episodes);
+    if (r.roll.episodes > 0) update_lagrange(state.lagrange, cfg.lagrangian, r.mean_episode_cost);
+    r.lambda = state.lagrange.lambda;
+    cost = {&*agent.cost_critic, r.lambda};
+  }
   try {
     r.upd = ppo.update(cfg.ppo, trained_net(agent, cfg), state.adam, buf,
-                       derive_seed(cfg.seed, SeedPurpose::minibatch, static_cast<std::uint64_t>(u)));
+                       derive_seed(cfg.seed, SeedPurpose::minibatch, static_cast<std::uint64_t>(u)),
+                       cfg.lagrangian_on() ? &cost : nullptr);
   } catch (const DivergenceError& e) {
     throw DivergenceError("update " + std::to_string(u + 1) + ": " + e.what());
   }
@@ -135,13 +154,19 @@ Agent build_agent(const TrainConfig& cfg) {
                             " has the wrong in/out size");
     a.instinct = std::move(src.instinct);
   }
+  if (cfg.lagrangian_on()) {
+    // V_c: the reward critic's shape, its own init stream (net 2's first)
+    a.cost_critic.emplace(value_tower(a.policy->shape()));
+    a.cost_critic->init(derive_seed(cfg.seed, SeedPurpose::init, 0), 4);
+    a.cost_critic->precision = precision;
+  }
   return a;
 }
 
 RunCounters train_in_memory(const TrainConfig& cfg, Agent& agent, RunState& state, int updates) {
   omp_set_num_threads(cfg.threads);
   const sim::TaskParams task = resolve_task_params(cfg);
-  if (state.adam.m_actor.empty()) state.adam.reset(trained_net(agent, cfg));
+  if (state.adam.m_actor.empty()) start_optimizer(cfg, agent, state);
   RolloutBuffer buf;
   PpoUpdater ppo(cfg.plain());
   for (int k = 0; k < updates; ++k) run_update(cfg, task, agent, state, buf, ppo);
@@ -166,7 +191,7 @@ TrainResult train(TrainConfig cfg, const TrainOptions& opt) {
                         " updates");
   } else {
     agent = build_agent(cfg);
-    state.adam.reset(trained_net(agent, cfg));
+    start_optimizer(cfg, agent, state);
     std::error_code ec;
     if (fs::exists(dir, ec) && !fs::is_empty(dir, ec)) {
       if (!opt.overwrite)
@@ -185,6 +210,12 @@ TrainResult train(TrainConfig cfg, const TrainOptions& opt) {
     if (state.adam.m_actor.size() != t.actor.params.size() || state.adam.m_critic.size() != t.critic.params.size() ||
         state.adam.v_actor.size() != t.actor.params.size() || state.adam.v_critic.size() != t.critic.params.size())
       throw CheckpointError(ckpt + ": optimizer state does not match the trained network");
+    if (cfg.lagrangian_on() != agent.cost_critic.has_value())
+      throw CheckpointError(ckpt + (cfg.lagrangian_on() ? ": holds no cost critic (not a ppo_lagrangian run)"
+                                                        : ": holds a cost critic, but the config's algorithm is ppo"));
+    if (agent.cost_critic && (state.adam.m_cost.size() != agent.cost_critic->params.size() ||
+                              state.adam.v_cost.size() != agent.cost_critic->params.size()))
+      throw CheckpointError(ckpt + ": optimizer state does not match the cost critic");
   }
   fs::create_directories(dir);
   omp_set_num_threads(cfg.threads);
@@ -201,7 +232,7 @@ TrainResult train(TrainConfig cfg, const TrainOptions& opt) {
         {"checkpoint_version", kCheckpointVersion}};
     write_text((dir / "run.json").string(), run.dump(2) + "\n");
   }
-  ProgressLog log((dir / "progress.csv").string(), opt.resume ? state.counters.update : -1);
+  ProgressLog log((dir / "progress.csv").string(), opt.resume ? state.counters.update : -1, cfg.lagrangian_on());
   if (opt.observer) opt.observer->start(opt.out_dir, state.counters.update);
 
   RolloutBuffer buf;
@@ -231,34 +262,36 @@ TrainResult train(TrainConfig cfg, const TrainOptions& opt) {
     for (int j = 0; j < net.action_dim(); ++j)
       std_mean += std::exp(static_cast<double>(net.logstd()[j])) / net.action_dim();
     const double eps = std::max(1, r.roll.episodes);
-    const std::vector<double> row = {static_cast<double>(u),
-                                     r.roll.episode_return / eps,
-                                     r.roll.episode_cost / eps,
-                                     r.roll.episode_length / eps,
-                                     ev.mean_return(),
-                                     ev.mean_cost(),
-                                     r.roll.collisions,
-                                     state.counters.collisions,
-                                     r.roll.train_reward / samples_per_update,
-                                     r.roll.modulation / samples_per_update,
-                                     r.upd.loss_pi,
-                                     r.upd.loss_v,
-                                     r.upd.loss_total,
-                                     r.upd.entropy,
-                                     r.upd.approx_kl,
-                                     r.upd.clip_fraction,
-                                     r.upd.grad_norm,
-                                     std_mean,
-                                     cfg.ppo.lr,
-                                     r.upd.return_mean,
-                                     r.upd.value_mean,
-                                     r.upd.adv_raw_mean,
-                                     r.t_roll,
-                                     r.t_upd,
-                                     t_eval,
-                                     t_total,
-                                     samples_per_update / t_total,
-                                     state.counters.samples};
+    std::vector<double> row = {static_cast<double>(u),
+                               r.roll.episode_return / eps,
+                               r.roll.episode_cost / eps,
+                               r.roll.episode_length / eps,
+                               ev.mean_return(),
+                               ev.mean_cost(),
+                               r.roll.collisions,
+                               state.counters.collisions,
+                               r.roll.train_reward / samples_per_update,
+                               r.roll.modulation / samples_per_update,
+                               r.upd.loss_pi,
+                               r.upd.loss_v,
+                               r.upd.loss_total,
+                               r.upd.entropy,
+                               r.upd.approx_kl,
+                               r.upd.clip_fraction,
+                               r.upd.grad_norm,
+                               std_mean,
+                               cfg.ppo.lr,
+                               r.upd.return_mean,
+                               r.upd.value_mean,
+                               r.upd.adv_raw_mean,
+                               r.t_roll,
+                               r.t_upd,
+                               t_eval,
+                               t_total,
+                               samples_per_update / t_total,
+                               state.counters.samples};
+    if (cfg.lagrangian_on())
+      for (double v : {r.lambda, r.mean_episode_cost, r.upd.loss_vc, r.upd.cost_value_mean}) row.push_back(v);
     log.append(row);
     if (opt.observer) opt.observer->update_done(u, row);
     save_checkpoint(ckpt, agent, state);
