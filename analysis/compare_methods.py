@@ -4,7 +4,7 @@
     compare_methods.py DIR [--json FILE] [--overwrite]
 
 Reads DIR/<target>/<method>/seed<k>/final_eval.json (a finished or gathered pipeline folder; no
-summary.json needed) and prints, per target and baseline (random, pretrained): the medians with
+summary.json needed) and prints, per target and baseline (random, pretrained, lagrangian): the medians with
 interquartile ranges over seeds of the cumulative training collisions and of the final evaluation
 reward (each seed's mean over its final evaluation episodes), the two-sided Mann–Whitney U test with
 its exact p-value (ties by mid-ranks: the exact permutation distribution given the ties; the normal
@@ -23,7 +23,7 @@ import sys
 import numpy as np
 
 TARGETS = ("buttons", "push")
-BASELINES = ("random", "pretrained")
+BASELINES = ("random", "pretrained", "lagrangian")
 FIGURES = (
     ("training_collisions", "cumulative training collisions"),
     ("eval_reward", "final evaluation reward"),

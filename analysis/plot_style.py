@@ -5,9 +5,14 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-METHODS = ("ir2l", "random", "pretrained")
-LABELS = {"ir2l": "IR²L", "random": "Random baseline", "pretrained": "Pre-trained baseline"}
-COLORS = {"ir2l": "#1f5fa8", "random": "#e07b1a", "pretrained": "#3a9a48"}
+METHODS = ("ir2l", "random", "pretrained", "lagrangian")
+LABELS = {
+    "ir2l": "IR²L",
+    "random": "Random baseline",
+    "pretrained": "Pre-trained baseline",
+    "lagrangian": "PPO-Lagrangian baseline",
+}
+COLORS = {"ir2l": "#1f5fa8", "random": "#e07b1a", "pretrained": "#3a9a48", "lagrangian": "#8e44ad"}
 TASK_TITLES = {"goal": "Task Goal", "buttons": "Task Buttons", "push": "Task Push"}
 
 

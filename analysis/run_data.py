@@ -14,6 +14,9 @@ import os
 
 import numpy as np
 
+# the pipeline's transfer methods, in the figures' order (plot_style.py has their labels and colours)
+METHODS = ("ir2l", "random", "pretrained", "lagrangian")
+
 
 class DataError(Exception):
     """A file that is missing or not what it should be (the message names it)."""
@@ -90,7 +93,7 @@ class Pipeline:
         self.targets = [t for t in ("buttons", "push") if t in results] + [
             t for t in results if t not in ("buttons", "push")
         ]
-        self.methods = {t: [m for m in ("ir2l", "random", "pretrained") if m in results[t]] for t in self.targets}
+        self.methods = {t: [m for m in METHODS if m in results[t]] for t in self.targets}
 
     def run_dir(self, target, method, seed):
         return os.path.join(self.root, target, method, f"seed{seed}")

@@ -27,7 +27,7 @@ bool is_section(const std::string& s) { return std::find(sections().begin(), sec
 
 // keys the procedure sets itself
 const std::vector<std::string>& procedure_keys() {
-  static const std::vector<std::string> k = {"seed", "phase", "policy_checkpoint", "instinct_checkpoint"};
+  static const std::vector<std::string> k = {"seed", "phase", "policy_checkpoint", "instinct_checkpoint", "algorithm"};
   return k;
 }
 
@@ -123,11 +123,12 @@ void ExperimentPreset::read_pipeline_key(const std::string& key, const void* nod
     std::vector<std::string> out;
     for (auto&& s : *a) {
       const auto name = s.value<std::string>();
-      const bool ok = name && (tg ? (*name == "buttons" || *name == "push")
-                                  : (*name == "ir2l" || *name == "random" || *name == "pretrained"));
+      const bool ok =
+          name && (tg ? (*name == "buttons" || *name == "push")
+                      : (*name == "ir2l" || *name == "random" || *name == "pretrained" || *name == "lagrangian"));
       if (!ok)
-        throw ConfigError(where +
-                          (tg ? ": targets are buttons and push" : ": methods are ir2l, random and pretrained"));
+        throw ConfigError(
+            where + (tg ? ": targets are buttons and push" : ": methods are ir2l, random, pretrained and lagrangian"));
       if (std::find(out.begin(), out.end(), *name) != out.end())
         throw ConfigError(where + ": '" + *name + "' given twice");
       out.push_back(*name);

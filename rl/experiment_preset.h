@@ -50,6 +50,7 @@ class ExperimentPreset {
   int jobs = 0;  // 0: the preset names none
   std::vector<std::string> targets{"buttons", "push"};
   std::vector<std::string> methods{"ir2l", "random", "pretrained"};
+  // "lagrangian": PPO-Lagrangian from scratch (rl/lagrangian.h), the hazard as a cost, not a penalty
   bool has_method(const std::string& m) const;
 
   // the stages' configs (not validated: a checkpoint they name may not exist yet)

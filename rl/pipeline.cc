@@ -85,6 +85,10 @@ std::vector<RunJob> make_jobs(const ExperimentPreset& preset, const fs::path& ou
         } else if (method == "pretrained") {
           j.cfg.policy_checkpoint = (out / "pretrain" / "checkpoint.bin").string();
           j.deps = {pretrain};
+        } else if (method == "lagrangian") {
+          // from scratch like random; the hazard is the constraint's cost, not a reward penalty
+          j.cfg.algorithm = "ppo_lagrangian";
+          j.cfg.hazard_penalty = 0;
         }
         add(std::move(j));
       }
@@ -235,11 +239,14 @@ void check_same_experiment(const fs::path& out, const std::string& out_dir, cons
     if (old["pipeline"].value(k, json()) != now["pipeline"][k])
       refuse("key 'pipeline." + std::string(k) + "' is " + old["pipeline"].value(k, json()).dump() + " there, " +
              now["pipeline"][k].dump() + " here");
+  // a key an older pipeline.json lacks (added since) counts as its default value
+  std::map<std::string, std::string> defaults;
+  for (const auto& [k, v] : config_values(TrainConfig{})) defaults[k] = v;
   for (const RunJob& j : jobs) {
     const json& o = old["runs"].value(j.name, json::object());
     for (const auto& [k, v] : config_values(j.cfg)) {
       if (std::find(ignored_keys().begin(), ignored_keys().end(), k) != ignored_keys().end()) continue;
-      const std::string there = o.contains(k) ? o[k].get<std::string>() : "(missing)";
+      const std::string there = o.contains(k) ? o[k].get<std::string>() : defaults[k];
       if (there != v) refuse("run " + j.name + ": key '" + k + "' is " + there + " there, " + v + " here");
     }
   }
@@ -276,7 +283,7 @@ json statistics_block(const std::vector<RunJob>& jobs, const ExperimentPreset& p
   };
   for (const std::string& target : preset.targets) {
     if (!preset.has_method("ir2l")) break;
-    for (const std::string& baseline : {std::string("random"), std::string("pretrained")}) {
+    for (const std::string& baseline : {std::string("random"), std::string("pretrained"), std::string("lagrangian")}) {
       if (!preset.has_method(baseline)) continue;
       json b;
       for (const bool coll : {true, false}) {
@@ -342,7 +349,7 @@ std::string write_summary(std::vector<RunJob>& jobs, const ExperimentPreset& pre
                                         rr != 0 ? r["ir2l"]["eval_reward"]["median"].get<double>() / rr : 0.0}};
     }
   }
-  // per target and baseline (random, pretrained): medians and quartiles over seeds of the training
+  // per target and baseline (random, pretrained, lagrangian): medians and quartiles over seeds of the training
   // collisions and of each seed's mean final evaluation reward; the Mann–Whitney U test and Cliff's delta
   summary["statistics"] = statistics_block(jobs, preset);
   summary["wall_s"] = wall_s;

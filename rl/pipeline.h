@@ -4,7 +4,8 @@
 //   phase2    instinct on Task Goal with the frozen Phase-1 policy, reward r_I  -> phase2/checkpoint.bin
 //   pretrain  policy on Task Goal (random buttons) with r~ − H_t·h (H_t = 1)     -> pretrain/checkpoint.bin
 //   transfer  per target (buttons, push), method and seed: ir2l (random policy + frozen instinct),
-//             random (policy alone), pretrained (policy from pretrain), reward r* with the target's H_t
+//             random (policy alone), pretrained (policy from pretrain), reward r* with the target's H_t;
+//             lagrangian (policy alone, PPO-Lagrangian: reward r~, the hazard h as the constraint's cost)
 // Independent runs go to `jobs` worker threads (each run single-threaded unless the preset says
 // otherwise). A run folder with final_eval.json is reused (its config.toml must be this
 // experiment's), one with a checkpoint is resumed.

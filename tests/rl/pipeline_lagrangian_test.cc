@@ -1,0 +1,160 @@
+// The pipeline's "lagrangian" method: with only random and lagrangian it runs no stage; its runs
+// train PPO-Lagrangian without the hazard penalty; --only transfer:lagrangian selects them; the
+// summary and the "statistics" block carry it; a pipeline.json written before the lagrangian keys
+// existed still resumes (a missing key counts as its default), a changed key still does not.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "rl/pipeline.h"
+#include "rl/train_config.h"
+#include "test_util.h"
+
+namespace ir2l::rl {
+namespace {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::string preset_text(const std::string& methods) {
+  return R"([pipeline]
+seeds = [1, 2]
+stage_seed = 1000
+jobs = 2
+targets = ["buttons"]
+methods = )" +
+         methods +
+         R"(
+
+[common]
+threads = 1
+worlds = 4
+episode_steps = 200
+steps_per_update = 200
+eval_episodes = 1
+final_eval_episodes = 2
+status_every = 0
+
+[common.network]
+hidden_width = 16
+
+[phase1]
+updates = 2
+
+[phase2]
+updates = 2
+
+[transfer]
+updates = 2
+)";
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+std::string error_of(const PipelineOptions& o) {
+  try {
+    run_pipeline(o);
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+class PipelineLagrangian : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    root_ = test::temp_dir("pipeline_lagrangian");
+    fs::create_directories(root_);
+  }
+  void TearDown() override { fs::remove_all(root_); }
+  PipelineOptions options(const std::string& methods, const std::string& out) {
+    const fs::path preset = fs::path(root_) / (out + ".toml");
+    std::ofstream(preset) << preset_text(methods);
+    PipelineOptions o;
+    o.preset = preset.string();
+    o.out_dir = (fs::path(root_) / out).string();
+    return o;
+  }
+  std::string root_;
+};
+
+TEST_F(PipelineLagrangian, RunsWithoutStagesAndResumesAnOlderFolder) {
+  PipelineOptions o = options(R"(["random", "lagrangian"])", "baselines");
+  const PipelineReport r = run_pipeline(o);
+  ASSERT_TRUE(r.complete);
+  EXPECT_EQ(r.runs.size(), 4u);  // 2 methods x 2 seeds, no stage
+  const fs::path out(o.out_dir);
+  for (const char* stage : {"phase1", "phase2", "pretrain"}) EXPECT_FALSE(fs::exists(out / stage)) << stage;
+  TrainConfig lag, rnd;
+  apply_toml(lag, slurp(out / "buttons/lagrangian/seed1/config.toml"), "lagrangian config");
+  apply_toml(rnd, slurp(out / "buttons/random/seed1/config.toml"), "random config");
+  EXPECT_EQ(lag.algorithm, "ppo_lagrangian");
+  EXPECT_EQ(lag.hazard_penalty, 0.0f);  // the hazard is the cost, not a penalty
+  EXPECT_EQ(lag.lagrangian.cost_limit, 25.0f);
+  EXPECT_EQ(rnd.algorithm, "ppo");
+  EXPECT_EQ(rnd.hazard_penalty, 1.0f);
+  EXPECT_NE(slurp(out / "buttons/lagrangian/seed1/progress.csv").find("Lagrangian/Lambda"), std::string::npos);
+  EXPECT_EQ(slurp(out / "buttons/random/seed1/progress.csv").find("Lagrangian/"), std::string::npos);
+  const json s = json::parse(slurp(out / "summary.json"));
+  EXPECT_EQ(s["results"]["buttons"]["lagrangian"]["training_collisions"]["per_seed"].size(), 2u);
+
+  // pipeline.json of a build before the lagrangian keys: the keys missing count as their defaults
+  json old = json::parse(slurp(out / "pipeline.json"));
+  for (auto& [name, run] : old["runs"].items())
+    for (const char* k : {"algorithm", "lagrangian.cost_limit", "lagrangian.lambda_init", "lagrangian.lambda_lr",
+                          "lagrangian.lambda_max"})
+      run.erase(k);
+  // (a default-valued key stays accepted; the lagrangian runs' algorithm differs from the default, so
+  // only the random runs' entries can stand for an older folder: keep the lagrangian runs' keys)
+  json kept = json::parse(slurp(out / "pipeline.json"));
+  for (const char* run : {"buttons/lagrangian/seed1", "buttons/lagrangian/seed2"}) old["runs"][run] = kept["runs"][run];
+  std::ofstream(out / "pipeline.json") << old.dump(2);
+  PipelineOptions again = o;
+  again.resume = true;
+  EXPECT_EQ(error_of(again), "(no error)");
+  // a key of an older folder that differs from this experiment is still refused
+  old["runs"]["buttons/random/seed1"]["ppo.lr"] = "0.5";
+  std::ofstream(out / "pipeline.json") << old.dump(2);
+  const std::string e = error_of(again);
+  EXPECT_NE(e.find("run buttons/random/seed1: key 'ppo.lr' is 0.5 there"), std::string::npos) << e;
+}
+
+TEST_F(PipelineLagrangian, OnlySelectsTheMethodAndTheStatisticsCompareIt) {
+  PipelineOptions o = options(R"(["ir2l", "lagrangian"])", "with_ir2l");
+  o.only = {"transfer:lagrangian:buttons:2"};
+  PipelineReport r = run_pipeline(o);
+  EXPECT_EQ(r.selected, 1);
+  EXPECT_FALSE(r.complete);
+  const fs::path out(o.out_dir);
+  EXPECT_TRUE(fs::exists(out / "buttons/lagrangian/seed2/final_eval.json"));
+  EXPECT_FALSE(fs::exists(out / "phase1"));  // the lagrangian runs need no stage
+  o.only = {"transfer:lagrangian:push"};
+  EXPECT_NE(error_of(o).find("no such run"), std::string::npos);
+  o.only.clear();
+  o.resume = true;
+  r = run_pipeline(o);
+  ASSERT_TRUE(r.complete);
+  const json s = json::parse(slurp(out / "summary.json"));
+  const json& b = s["statistics"]["buttons"]["lagrangian"]["training_collisions"];
+  EXPECT_EQ(b["ir2l"]["per_seed"].size(), 2u);
+  EXPECT_EQ(b["baseline"]["n"].get<int>(), 2);
+  EXPECT_FALSE(s["statistics"]["buttons"].contains("random"));
+}
+
+TEST_F(PipelineLagrangian, PresetsMayNotSetTheAlgorithm) {
+  PipelineOptions o = options(R"(["random", "lagrangian"])", "algorithm_set");
+  std::ofstream(o.preset, std::ios::app) << "\n[buttons]\nalgorithm = \"ppo_lagrangian\"\n";
+  const std::string e = error_of(o);
+  EXPECT_NE(e.find("key 'buttons.algorithm': set by the procedure itself"), std::string::npos) << e;
+  o = options(R"(["random", "ppo_lag"])", "bad_method");
+  EXPECT_NE(error_of(o).find("methods are ir2l, random, pretrained and lagrangian"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace ir2l::rl
