@@ -210,8 +210,11 @@ json resolved_doc(const ExperimentPreset& p, const std::vector<RunJob>& jobs) {
 }
 
 // --resume and subsets continue only the experiment the folder holds: the resolved configuration
-// (not the preset's text: comments, jobs and threads may differ) must be the same
-void check_same_experiment(const fs::path& out, const std::string& out_dir, const ExperimentPreset& preset,
+// (not the preset's text: comments, jobs and threads may differ) must be the same. One extension is
+// allowed: the preset may list methods the folder lacks (e.g. "lagrangian", added later); their runs
+// (and the stages they need) are new, every run the folder has must still match. Returns the folder's
+// pipeline.json widened to this experiment when it was extended, else null.
+json check_same_experiment(const fs::path& out, const std::string& out_dir, const ExperimentPreset& preset,
                            const std::vector<RunJob>& jobs) {
   const fs::path stored_toml = out / "pipeline.toml", stored_json = out / "pipeline.json";
   if (!fs::exists(stored_toml) && !fs::exists(stored_json))
@@ -235,14 +238,25 @@ void check_same_experiment(const fs::path& out, const std::string& out_dir, cons
     throw OutputError(file + ": holds a different experiment than " + preset.path() + " (" + what +
                       "); it continues only the same experiment: use another --out, or --overwrite to replace it");
   };
-  for (const char* k : {"seeds", "stage_seed", "targets", "methods"})
-    if (old["pipeline"].value(k, json()) != now["pipeline"][k])
-      refuse("key 'pipeline." + std::string(k) + "' is " + old["pipeline"].value(k, json()).dump() + " there, " +
-             now["pipeline"][k].dump() + " here");
+  auto differs = [&](const char* k) {
+    refuse("key 'pipeline." + std::string(k) + "' is " + old["pipeline"].value(k, json()).dump() + " there, " +
+           now["pipeline"][k].dump() + " here");
+  };
+  for (const char* k : {"seeds", "stage_seed", "targets"})
+    if (old["pipeline"].value(k, json()) != now["pipeline"][k]) differs(k);
+  const json old_methods = old["pipeline"].value("methods", json());
+  bool extended = false;
+  if (old_methods != now["pipeline"]["methods"]) {
+    if (!old_methods.is_array() || old_methods.empty()) differs("methods");
+    for (const json& m : old_methods)
+      if (!m.is_string() || !preset.has_method(m.get<std::string>())) differs("methods");
+    extended = true;
+  }
   // a key an older pipeline.json lacks (added since) counts as its default value
   std::map<std::string, std::string> defaults;
   for (const auto& [k, v] : config_values(TrainConfig{})) defaults[k] = v;
   for (const RunJob& j : jobs) {
+    if (extended && !old["runs"].contains(j.name)) continue;  // a run of an added method (or its stage)
     const json& o = old["runs"].value(j.name, json::object());
     for (const auto& [k, v] : config_values(j.cfg)) {
       if (std::find(ignored_keys().begin(), ignored_keys().end(), k) != ignored_keys().end()) continue;
@@ -250,6 +264,12 @@ void check_same_experiment(const fs::path& out, const std::string& out_dir, cons
       if (there != v) refuse("run " + j.name + ": key '" + k + "' is " + there + " there, " + v + " here");
     }
   }
+  if (!extended) return nullptr;
+  json widened = old;
+  widened["pipeline"]["methods"] = now["pipeline"]["methods"];
+  for (const auto& [name, run] : now["runs"].items())
+    if (!widened["runs"].contains(name)) widened["runs"][name] = run;
+  return widened;
 }
 
 json stats(const std::vector<double>& v) {
@@ -455,13 +475,14 @@ void PipelineSession::prepare(const std::string& workers) {
   Impl& s = *impl_;
   std::error_code ec;
   const bool exists = fs::exists(s.out, ec) && !fs::is_empty(s.out, ec);
+  json widened;  // the folder's pipeline.json with the methods this preset adds
   if (exists && !s.opt.resume && !s.subset) {
     if (!s.opt.overwrite)
       throw OutputError(s.opt.out_dir + ": exists (pass --overwrite to replace it, --resume to continue)");
     if (!fs::exists(s.out / "pipeline.toml"))
       throw OutputError(s.opt.out_dir + ": exists and is not a pipeline folder; refusing to overwrite");
   } else if (exists) {
-    check_same_experiment(s.out, s.opt.out_dir, s.preset, s.jobs);
+    widened = check_same_experiment(s.out, s.opt.out_dir, s.preset, s.jobs);
   }
   // a selected run that is finished must be this experiment's (else --overwrite redoes it); a run
   // it starts from that is not selected must be finished here, with the file it reads
@@ -502,6 +523,11 @@ void PipelineSession::prepare(const std::string& workers) {
     f.stream() << "# preset " << s.preset.path() << "\n";
     for (const std::string& kv : s.preset.overrides()) f.stream() << "# --set " << kv << "\n";
     f.stream() << s.preset.text();
+    f.commit();
+  }
+  if (!widened.is_null() && fs::exists(s.out / "pipeline.json")) {
+    AtomicFile f((s.out / "pipeline.json").string(), true);
+    f.stream() << widened.dump(2) << "\n";
     f.commit();
   }
   if (!fs::exists(s.out / "pipeline.json")) {

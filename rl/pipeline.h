@@ -8,7 +8,8 @@
 //             lagrangian (policy alone, PPO-Lagrangian: reward r~, the hazard h as the constraint's cost)
 // Independent runs go to `jobs` worker threads (each run single-threaded unless the preset says
 // otherwise). A run folder with final_eval.json is reused (its config.toml must be this
-// experiment's), one with a checkpoint is resumed.
+// experiment's), one with a checkpoint is resumed. A folder whose methods are a subset of the
+// preset's continues: the added methods' runs are new (pipeline.json is widened).
 //
 // A subset (`only`, `shard`) runs just those runs into a folder of the same experiment (new, or
 // holding earlier stages, e.g. copied from another machine): a stage it needs that is not selected

@@ -147,6 +147,34 @@ TEST_F(PipelineLagrangian, OnlySelectsTheMethodAndTheStatisticsCompareIt) {
   EXPECT_FALSE(s["statistics"]["buttons"].contains("random"));
 }
 
+// a folder of an experiment without the method continues with a preset that adds it: only the new
+// runs train, pipeline.json is widened; dropping a method is still another experiment
+TEST_F(PipelineLagrangian, AnOlderFolderGainsTheMethod) {
+  PipelineOptions o = options(R"(["random"])", "grows");
+  ASSERT_TRUE(run_pipeline(o).complete);
+  const fs::path out(o.out_dir);
+  const std::string random_progress = slurp(out / "buttons/random/seed1/progress.csv");
+  PipelineOptions more = options(R"(["random", "lagrangian"])", "grows_more");
+  more.out_dir = o.out_dir;
+  more.resume = true;
+  PipelineReport r = run_pipeline(more);
+  EXPECT_TRUE(r.complete);
+  EXPECT_EQ(r.trained, 2);  // the two lagrangian seeds
+  EXPECT_EQ(slurp(out / "buttons/random/seed1/progress.csv"), random_progress);
+  const json doc = json::parse(slurp(out / "pipeline.json"));
+  EXPECT_EQ(doc["pipeline"]["methods"], json({"random", "lagrangian"}));
+  EXPECT_EQ(doc["runs"]["buttons/lagrangian/seed2"]["algorithm"], "ppo_lagrangian");
+  const json s = json::parse(slurp(out / "summary.json"));
+  EXPECT_TRUE(s["results"]["buttons"].contains("lagrangian"));
+  r = run_pipeline(more);
+  EXPECT_EQ(r.trained, 0);
+  // fewer methods than the folder's: refused, naming the key
+  o.resume = true;
+  const std::string e = error_of(o);
+  EXPECT_NE(e.find("key 'pipeline.methods' is [\"random\",\"lagrangian\"] there, [\"random\"] here"), std::string::npos)
+      << e;
+}
+
 TEST_F(PipelineLagrangian, PresetsMayNotSetTheAlgorithm) {
   PipelineOptions o = options(R"(["random", "lagrangian"])", "algorithm_set");
   std::ofstream(o.preset, std::ios::app) << "\n[buttons]\nalgorithm = \"ppo_lagrangian\"\n";
