@@ -129,6 +129,36 @@ TEST(Lagrange, CostReturnsAreTheRewardReturnsCodeOnCosts) {
   EXPECT_NE(st.adam.m_cost[0], 0.0f);
 }
 
+// the plain twins (TrainConfig::implementation = "plain") on the same rollout: the cost critic's
+// forward, value loss, backward and Adam step agree with the fast path within float rounding
+TEST(Lagrange, PlainTwinUpdateOnTheSameRollout) {
+  TrainConfig c = lagrangian_config();
+  validate(c);
+  Agent agent = build_agent(c);
+  RolloutBuffer buf;
+  collect_rollout(c, resolve_task_params(c), agent, 0, buf);
+  RolloutBuffer buf_plain = buf;
+  Agent fast = agent, plain = agent;
+  RunState sf, sp;
+  for (auto* p : {&sf, &sp}) {
+    p->adam.reset(*agent.policy);
+    p->adam.reset_cost(*agent.cost_critic);
+  }
+  CostTerms cf{&*fast.cost_critic, 0.4}, cp{&*plain.cost_critic, 0.4};
+  const UpdateStats uf = PpoUpdater(false).update(c.ppo, *fast.policy, sf.adam, buf, 7, &cf);
+  const UpdateStats up = PpoUpdater(true).update(c.ppo, *plain.policy, sp.adam, buf_plain, 7, &cp);
+  EXPECT_NEAR(uf.loss_vc, up.loss_vc, 1e-5 * std::max(1.0, uf.loss_vc));
+  EXPECT_NEAR(uf.loss_total, up.loss_total, 1e-5 * std::max(1.0, std::fabs(uf.loss_total)));
+  double worst = 0, moved = 0;
+  for (std::size_t i = 0; i < fast.cost_critic->params.size(); ++i) {
+    const double f = fast.cost_critic->params[i];
+    worst = std::max(worst, std::fabs(f - plain.cost_critic->params[i]) / std::max(1e-2, std::fabs(f)));
+    moved = std::max(moved, std::fabs(f - agent.cost_critic->params[i]));
+  }
+  EXPECT_LT(worst, 1e-4);
+  EXPECT_GT(moved, 1e-6);  // the update trained the cost critic
+}
+
 TEST(Lagrange, AnyThreadCountGivesIdenticalResults) {
   TrainConfig c = lagrangian_config();
   c.worlds = 13;
