@@ -20,6 +20,7 @@ namespace {
 
 struct PipelineArgs {
   rl::PipelineOptions opt;
+  std::string stop_after;  // "" none
   int record_every = 0, record_worlds = 0;
   bool plots = true;
   bool mpi = false;
@@ -31,6 +32,7 @@ void run(PipelineArgs& a) {
   if (a.record_worlds < 0)
     throw std::invalid_argument("--record-worlds must be >= 0 (got " + std::to_string(a.record_worlds) + ")");
   a.opt.git_revision = IR2L_GIT_REVISION;
+  if (!a.stop_after.empty()) a.opt.stop_after_s = parse_duration("--stop-after", a.stop_after);
   const RecordOptions rec{a.record_every, a.record_worlds, IR2L_GIT_REVISION};
   a.opt.observer_factory = [rec](const std::string&) { return std::make_unique<RunRecorder>(rec); };
   rl::PipelineReport rep;
@@ -44,6 +46,7 @@ void run(PipelineArgs& a) {
   } else {
     rep = rl::run_pipeline(a.opt);
   }
+  if (rep.stopped) std::exit(kExitStopped);
   if (!rep.complete) return;  // the figures need every run
   // Figure 8: the first IR2L seed of each target (after training: no run's result depends on it)
   std::vector<std::string> targets;
@@ -97,6 +100,10 @@ void add_pipeline_command(CLI::App& app) {
   cmd->add_flag("--resume", opt->resume,
                 "Continue an interrupted pipeline of the same experiment (same resolved configuration; jobs and "
                 "threads may differ): finished runs are reused, others resumed");
+  cmd->add_option("--stop-after", args->stop_after,
+                  "Time limit of this invocation (e.g. 2.5h, 90m, 3600s): past it no run starts, and running runs "
+                  "stop after their current update with a checkpoint (exit code 3); --resume continues the folder "
+                  "with the results of an uninterrupted pipeline (a stage per machine session, docs/TRAINING.md)");
   cmd->add_option("--record-every", args->record_every,
                   "Record the training rollout of updates 1, K+1, ... of every run (rollouts/update_NNNN.h5; 0: none)")
       ->capture_default_str();

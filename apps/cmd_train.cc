@@ -2,6 +2,7 @@
 // metrics.h5 and, with --record-every, rollout files beside progress.csv (apps/run_recorder.h).
 #include <omp.h>
 
+#include <chrono>
 #include <memory>
 #include <toml++/toml.h>
 
@@ -20,6 +21,7 @@ struct TrainArgs {
   bool resume = false, overwrite = false;
   int record_every = 0, record_worlds = 0;
   int threads = 0;
+  std::string stop_after;  // "" none
 };
 
 // an experiment preset given as a training config: say which command takes it
@@ -69,7 +71,12 @@ void run_train(const TrainArgs& args) {
   opt.resume = args.resume;
   opt.overwrite = args.overwrite;
   opt.git_revision = IR2L_GIT_REVISION;
+  if (!args.stop_after.empty())
+    opt.deadline = std::chrono::steady_clock::now() +
+                   std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                       std::chrono::duration<double>(parse_duration("--stop-after", args.stop_after)));
   const rl::TrainResult r = rl::train(cfg, opt);
+  if (r.stopped) std::exit(kExitStopped);
   std::printf(
       "final evaluation over %zu episodes: mean return %.4g, median %.4g, mean cost %.4g; training collisions %.0f\n",
       r.final_eval.returns.size(), r.final_eval.mean_return(), rl::quantile(r.final_eval.returns, 0.5),
@@ -94,6 +101,9 @@ void add_train_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--resume", args->resume, "Continue the run in --out from its checkpoint (bit-identical results)");
   cmd->add_flag("--overwrite", args->overwrite, "Replace an existing run folder");
+  cmd->add_option("--stop-after", args->stop_after,
+                  "Time limit (e.g. 2.5h, 90m, 3600s): the update that ends past it is the last, with its checkpoint; "
+                  "the run stops unfinished (exit code 3) and --resume continues it with the same results");
   cmd->add_option("--record-every", args->record_every,
                   "Record the training rollout of updates 1, K+1, 2K+1, ... to rollouts/update_NNNN.h5 (0: none)")
       ->capture_default_str();

@@ -27,6 +27,11 @@ int exit_code_of(const std::exception& e);
 // the --help footer of every command
 extern const char* const kExitCodes;
 
+// exit code of a train / pipeline stopped at its --stop-after limit (resumable)
+constexpr int kExitStopped = 3;
+// seconds of a duration flag: "3600", "3600s", "90m", "2.5h"; std::invalid_argument naming the flag
+double parse_duration(const std::string& flag, const std::string& text);
+
 // task from --task NAME or --preset FILE (the preset wins)
 sim::TaskParams resolve_task(const std::string& task_name, const std::string& preset_path);
 

@@ -1,4 +1,5 @@
 // ir2l: instinct-regulated RL at batch scale. Subcommands in apps/cmd_*.cc.
+#include <cmath>
 #include <cstdlib>
 #include <iostream>
 
@@ -16,7 +17,8 @@ namespace ir2l::apps {
 
 const char* const kExitCodes =
     "Exit codes: 0 done; 2 bad input or usage (one line on stderr names the problem and where: a flag, a file, "
-    "a key); 1 a failure while running (e.g. a training run that diverged or failed).";
+    "a key); 1 a failure while running (e.g. a training run that diverged or failed); 3 (train, pipeline) stopped "
+    "at the --stop-after time limit, continue with --resume.";
 
 int exit_code_of(const std::exception& e) {
   if (dynamic_cast<const std::invalid_argument*>(&e) || dynamic_cast<const rl::ConfigError*>(&e) ||
@@ -34,6 +36,21 @@ void run_command(const std::string& name, const std::function<void()>& body) {
     std::cerr << "ir2l " << name << ": " << e.what() << "\n";
     std::exit(exit_code_of(e));
   }
+}
+
+double parse_duration(const std::string& flag, const std::string& text) {
+  std::size_t used = 0;
+  double v = -1;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  const std::string unit = text.substr(used);
+  const double scale = unit.empty() || unit == "s" ? 1 : unit == "m" ? 60 : unit == "h" ? 3600 : -1;
+  if (used == 0 || scale < 0 || !(v > 0) || !std::isfinite(v))
+    throw std::invalid_argument(flag + " '" + text + "': expected a positive duration such as 2.5h, 90m or 3600s");
+  return v * scale;
 }
 
 sim::TaskParams resolve_task(const std::string& task_name, const std::string& preset_path) {

@@ -1,6 +1,7 @@
 #include "rl/job_pool.h"
 
 #include <condition_variable>
+#include <cstdio>
 #include <filesystem>
 #include <mutex>
 #include <stdexcept>
@@ -57,10 +58,16 @@ void run_job_pool(std::vector<PoolJob>& jobs, int workers, const std::string& wh
 }
 
 bool train_or_resume(const TrainConfig& cfg, const std::string& dir, const std::string& label,
-                     const std::string& git_revision, TrainObserver* observer) {
+                     const std::string& git_revision, TrainObserver* observer,
+                     std::chrono::steady_clock::time_point deadline) {
   namespace fs = std::filesystem;
   const fs::path d(dir);
   if (fs::exists(d / "final_eval.json")) return true;
+  if (std::chrono::steady_clock::now() >= deadline) {
+    std::printf("[%s] not started: past the time limit\n", label.c_str());
+    std::fflush(stdout);
+    return false;
+  }
   TrainOptions o;
   o.out_dir = dir;
   o.git_revision = git_revision;
@@ -68,6 +75,7 @@ bool train_or_resume(const TrainConfig& cfg, const std::string& dir, const std::
   o.resume = fs::exists(d / "checkpoint.bin");
   o.overwrite = !o.resume;
   o.observer = observer;
+  o.deadline = deadline;
   train(cfg, o);
   return false;
 }

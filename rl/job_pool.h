@@ -3,6 +3,7 @@
 // starts, and the failure is rethrown naming the job.
 #pragma once
 
+#include <chrono>
 #include <functional>
 #include <string>
 #include <vector>
@@ -22,9 +23,12 @@ struct PoolJob {
 void run_job_pool(std::vector<PoolJob>& jobs, int workers, const std::string& what);
 
 // A run folder is reused when finished (final_eval.json), resumed from its checkpoint when
-// interrupted, else trained fresh. Returns true when it was reused.
+// interrupted, else trained fresh. Returns true when it was reused. Past `deadline` an unfinished
+// run is not started, and a running one stops after the update that crosses it (TrainOptions::deadline):
+// the folder is then left unfinished, to be resumed.
 class TrainObserver;
 bool train_or_resume(const TrainConfig& cfg, const std::string& dir, const std::string& label,
-                     const std::string& git_revision, TrainObserver* observer = nullptr);
+                     const std::string& git_revision, TrainObserver* observer = nullptr,
+                     std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max());
 
 }  // namespace ir2l::rl

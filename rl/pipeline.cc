@@ -461,10 +461,15 @@ bool PipelineSession::run_job(const std::string& name) const {
   const RunJob& j = s.job(name);
   std::unique_ptr<TrainObserver> observer;
   if (s.opt.observer_factory && !finished(j)) observer = s.opt.observer_factory(j.dir);
-  const bool reused = train_or_resume(j.cfg, j.dir, j.name, s.opt.git_revision, observer.get());
+  const auto deadline = s.opt.stop_after_s > 0 ? s.t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                            std::chrono::duration<double>(s.opt.stop_after_s))
+                                               : std::chrono::steady_clock::time_point::max();
+  const bool reused = train_or_resume(j.cfg, j.dir, j.name, s.opt.git_revision, observer.get(), deadline);
   if (reused) std::printf("[%s] reusing the finished run in %s\n", j.name.c_str(), j.dir.c_str());
   return reused;
 }
+
+bool PipelineSession::job_finished(const std::string& name) const { return finished(impl_->job(name)); }
 
 void PipelineSession::job_done(const std::string& name, bool trained) {
   std::lock_guard<std::mutex> lock(impl_->mu);
@@ -575,8 +580,17 @@ PipelineReport PipelineSession::finish() {
         done, s.jobs.size(), s.opt.out_dir.c_str());
   }
   std::fflush(stdout);
-  for (const RunJob& j : s.jobs)
+  for (const RunJob& j : s.jobs) {
     rep.runs.push_back({j.name, j.dir, j.method, j.target, j.seed, j.selector, finished(j)});
+    if (j.selected && !finished(j) && s.opt.stop_after_s > 0) rep.stopped = true;
+  }
+  if (rep.stopped) {
+    std::printf(
+        "pipeline: stopped at the time limit (--stop-after %g s); continue with --resume (and the same "
+        "--only / --shard)\n",
+        s.opt.stop_after_s);
+    std::fflush(stdout);
+  }
   return rep;
 }
 
@@ -597,6 +611,7 @@ PipelineReport run_pipeline(const PipelineOptions& opt) {
          [&session, &progress, k, t0, name = j.name] {
            const bool reused = session.run_job(name);
            session.job_done(name, !reused);
+           if (!session.job_finished(name)) return;  // stopped at the time limit (it said so)
            const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
            std::printf("[pipeline] %s\n", progress.done(static_cast<int>(k), name, !reused, elapsed).c_str());
            std::fflush(stdout);

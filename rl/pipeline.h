@@ -43,6 +43,9 @@ struct PipelineOptions {
   int threads = 0;  // the cores to use in all (jobs x each run's `threads`); 0: all
   bool overwrite = false;
   bool resume = false;
+  // a time limit in seconds from the start (0: none): past it no run starts, and running runs stop
+  // after their current update with a checkpoint; the folder is then continued with --resume
+  double stop_after_s = 0;
   // a subset: selectors (pipeline_selectors_help()) and "k/n", the k-th slice of the selected
   // transfer runs (all of them when `only` is empty)
   std::vector<std::string> only;
@@ -65,6 +68,7 @@ struct PipelineReport {
   std::vector<PipelineRun> runs;  // every run of the experiment
   int selected = 0, trained = 0;  // runs this invocation was asked for / trained
   bool complete = false;          // every run finished: summary.json is up to date
+  bool stopped = false;           // stop_after_s ran out before every selected run was finished
   std::string summary_path;       // "" while incomplete
 };
 
@@ -98,6 +102,7 @@ class PipelineSession {
   // trains, resumes or reuses the run; throws on failure; true when it was reused. Needs no prepare().
   bool run_job(const std::string& name) const;
   void job_done(const std::string& name, bool trained);  // the scheduler's bookkeeping (thread-safe)
+  bool job_finished(const std::string& name) const;      // its final_eval.json is there
   // summary.json once every run of the experiment is finished
   PipelineReport finish();
 

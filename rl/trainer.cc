@@ -304,6 +304,15 @@ TrainResult train(TrainConfig cfg, const TrainOptions& opt) {
           ev.mean_cost(), r.roll.collisions, state.counters.collisions);
       std::fflush(stdout);
     }
+    if (u < cfg.updates && Clock::now() >= opt.deadline) {
+      std::printf("[%s] stopped at the time limit after update %d/%d (checkpoint %s); continue with --resume\n",
+                  label.c_str(), u, cfg.updates, ckpt.c_str());
+      std::fflush(stdout);
+      TrainResult stopped;
+      stopped.counters = state.counters;
+      stopped.stopped = true;
+      return stopped;
+    }
   }
 
   // final evaluation (deterministic given the final checkpoint)

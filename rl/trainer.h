@@ -5,6 +5,7 @@
 // (TrainObserver) sees every update's metrics row and, on request, the rollout's env steps.
 #pragma once
 
+#include <chrono>
 #include <string>
 #include <vector>
 
@@ -37,11 +38,16 @@ struct TrainOptions {
   std::string git_revision = "unknown";
   std::string label;                  // prefix of status lines
   TrainObserver* observer = nullptr;  // optional; must outlive train()
+  // a time limit: the first update that ends past it is the last (its checkpoint written); the run
+  // then stops unfinished (no final evaluation, TrainResult::stopped) and --resume continues it with
+  // the results of an uninterrupted run
+  std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
 };
 
 struct TrainResult {
-  EvalResult final_eval;
+  EvalResult final_eval;  // empty when stopped
   RunCounters counters;
+  bool stopped = false;  // stopped at TrainOptions::deadline before its last update
 };
 
 // the agent a config starts from: fresh networks, or the checkpoints it names (checked)

@@ -107,6 +107,30 @@ TEST_F(PipelineCli, UsageErrorsExit2) {
   EXPECT_FALSE(fs::exists(path("o")));
 }
 
+TEST_F(PipelineCli, StopAfterExits3AndResumeFinishes) {
+  const std::string base = "pipeline --preset " + path("micro.toml") + " --out " + path("p") + " --no-plots";
+  expect_error(run(base + " --stop-after soon"), 2, "--stop-after 'soon'");
+  expect_error(run(base + " --stop-after -5m"), 2, "--stop-after '-5m'");
+  EXPECT_FALSE(fs::exists(path("p")));
+  Result r = run(base + " --stop-after 0.000001s");  // past before the first update ends
+  EXPECT_EQ(r.code, 3) << r.err;
+  EXPECT_NE(r.out.find("stopped at the time limit"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(path("p/summary.json")));
+  r = run(base + " --resume");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(path("p/summary.json")));
+  r = run("train --out " + path("t") +
+          " --set worlds=2 --set episode_steps=100 --set steps_per_update=100 "
+          "--set updates=2 --set network.hidden_width=8 --set final_eval_episodes=1 --threads 1 --stop-after 1e-6");
+  EXPECT_EQ(r.code, 3) << r.err;
+  EXPECT_FALSE(fs::exists(path("t/final_eval.json")));
+  r = run("train --out " + path("t") +
+          " --set worlds=2 --set episode_steps=100 --set steps_per_update=100 "
+          "--set updates=2 --set network.hidden_width=8 --set final_eval_episodes=1 --threads 1 --resume");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(path("t/final_eval.json")));
+}
+
 TEST_F(PipelineCli, StagesMissingStageFailedRunEvalAndConfigs) {
   const std::string base = "pipeline --preset " + path("micro.toml") + " --out " + path("p") + " --no-plots";
   // Phase 2 alone in an empty folder: its Phase 1 is missing

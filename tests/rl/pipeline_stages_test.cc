@@ -140,6 +140,22 @@ TEST_F(PipelineStages, StagesThenShardsOnTwoMachinesGiveTheWholeRunsFigures) {
             read_json(dir("whole") / "summary.json")["statistics"]);
 }
 
+TEST_F(PipelineStages, StoppedAtTheTimeLimitAndResumedGivesTheWholeRunsFigures) {
+  PipelineOptions o = options("limited");
+  o.stop_after_s = 1e-9;  // past before any run starts: none does (a run stopped within is Trainer's test)
+  PipelineReport r = run_pipeline(o);
+  EXPECT_TRUE(r.stopped);
+  EXPECT_FALSE(r.complete);
+  EXPECT_FALSE(fs::exists(dir("limited") / "summary.json"));
+  EXPECT_FALSE(fs::exists(dir("limited") / "phase1" / "final_eval.json"));
+  PipelineOptions again = options("limited");
+  again.resume = true;
+  r = run_pipeline(again);
+  EXPECT_FALSE(r.stopped);
+  EXPECT_TRUE(r.complete);
+  for (const char* run : kRuns) EXPECT_EQ(figures(dir("limited") / run), figures(dir("whole") / run)) << run;
+}
+
 TEST_F(PipelineStages, ShardsInOneFolderCompleteTheSummary) {
   PipelineOptions o = options("gather");
   o.only = {"phase1,phase2", "pretrain"};

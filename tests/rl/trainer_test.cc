@@ -79,6 +79,45 @@ TEST(Trainer, ResumeIsBitIdentical) {
   std::filesystem::remove_all(part);
 }
 
+TEST(Trainer, StoppedAtTheTimeLimitResumesToTheSameRun) {
+  TrainConfig c = test::tiny_config();
+  c.updates = 3;
+  const std::string full = test::temp_dir("limit_full"), part = test::temp_dir("limit_part");
+  TrainOptions o1;
+  o1.out_dir = full;
+  const TrainResult whole = train(c, o1);
+  EXPECT_FALSE(whole.stopped);
+  // a limit already past: the first update is the last, with its checkpoint, and no final evaluation
+  TrainOptions o2;
+  o2.out_dir = part;
+  o2.deadline = std::chrono::steady_clock::now();
+  const TrainResult first = train(c, o2);
+  EXPECT_TRUE(first.stopped);
+  EXPECT_EQ(first.counters.update, 1);
+  EXPECT_TRUE(first.final_eval.returns.empty());
+  EXPECT_TRUE(std::filesystem::exists(part + "/checkpoint.bin"));
+  EXPECT_FALSE(std::filesystem::exists(part + "/final_eval.json"));
+  o2.resume = true;  // the same limit: stops again, after update 2
+  const TrainResult second = train(c, o2);
+  EXPECT_TRUE(second.stopped);
+  EXPECT_EQ(second.counters.update, 2);
+  TrainOptions o3;
+  o3.out_dir = part;
+  o3.resume = true;
+  const TrainResult rest = train(c, o3);
+  EXPECT_FALSE(rest.stopped);
+  EXPECT_EQ(rest.final_eval.returns, whole.final_eval.returns);
+  EXPECT_EQ(rest.final_eval.costs, whole.final_eval.costs);
+  EXPECT_EQ(rest.counters.collisions, whole.counters.collisions);
+  Agent a, b;
+  RunState sa, sb;
+  load_checkpoint(full + "/checkpoint.bin", a, sa);
+  load_checkpoint(part + "/checkpoint.bin", b, sb);
+  EXPECT_TRUE(same_params(*a.policy, *b.policy));
+  std::filesystem::remove_all(full);
+  std::filesystem::remove_all(part);
+}
+
 TEST(Trainer, OneAndTwoThreadsGiveIdenticalResults) {
   TrainConfig c = test::tiny_config();
   c.network.hidden_width = 40;
