@@ -184,7 +184,7 @@ def plot(stats, path):
 
     apply_style()
     targets = list(stats)
-    fig, axes = plt.subplots(len(targets), 2, figsize=(11, 3.6 * len(targets)), squeeze=False)
+    fig, axes = plt.subplots(len(targets), 2, figsize=(11, 4.4 * len(targets)), squeeze=False)
     markers = "osD^v<>"
     for row, target in enumerate(targets):
         arms = stats[target]["arms"]
@@ -205,9 +205,12 @@ def plot(stats, path):
                 ax.set_ylim(bottom=0)
         first = next(iter(arms.values()))
         for fi, d in enumerate(first["folders"]):
-            axes[row][1].scatter([], [], marker=markers[fi % len(markers)], color=f"C{fi}", label=os.path.basename(d.rstrip("/")))
+            seed = re.search(r"s(\d+)", os.path.basename(d.rstrip("/")))
+            label = f"stage seed {seed.group(1)}" if seed else os.path.basename(d.rstrip("/"))
+            axes[row][1].scatter([], [], marker=markers[fi % len(markers)], color=f"C{fi}", label=label)
         axes[row][1].legend(loc="best", fontsize=8)
         axes[row][0].set_ylabel("per run (colour: stage seed)")
+    fig.tight_layout()
     save(fig, path)
 
 

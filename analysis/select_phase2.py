@@ -38,7 +38,7 @@ def evaluate(ir2l, checkpoint, episodes, seed):
         print(f"select_phase2.py: {' '.join(cmd)} failed: {r.stderr.strip()}", file=sys.stderr)
         sys.exit(1)
     d = json.loads(r.stdout)
-    m = d.get("modulation")  # per episode, where this ir2l reports it
+    m = d.get("modulations")  # mean m per episode, where this ir2l reports it
     return float(np.mean(d["returns"])), float(np.mean(d["costs"])), float(np.mean(m)) if m else float("nan")
 
 
