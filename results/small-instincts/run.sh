@@ -76,5 +76,16 @@ json.dump({"seeds": seeds, "results": {"buttons": methods, "push": methods}}, op
       /usr/bin/python3 analysis/plot_results.py "$m" --target $t --out "$out/${t}_results.png"
     done
     /usr/bin/python3 analysis/plot_trajectory.py "$out/t-s2001-c3/push/ir2l/seed11/eval_episode.h5" --out "$out/push_trajectory.png" \
-      --title "Task Push, IR2L (stage seed 2001, seed 11): final evaluation episode" ;;
+      --title "Task Push, IR2L (stage seed 2001, seed 11): final evaluation episode"
+    # the paper's Figure 3: one Task-Goal layout of the selection's evaluation (seed 4242, world 50), the
+    # Phase-1 policy of stage seed 2001 alone and with the chosen instinct
+    for who in alone with; do
+      ck="$out/s2001-c3/phase1/best.bin" && [ $who = with ] && ck="$out/s2001-c3/phase2/checkpoint.bin"
+      "$ir2l" rollout --task goal --checkpoint "$ck" --worlds 100 --episodes 1 --seed 4242 --threads 1 \
+        --record-worlds 51 --scene --out "$out/goal_$who.h5" > /dev/null
+    done
+    /usr/bin/python3 analysis/plot_trajectory.py "$out/goal_alone.h5" --episode 50 --out "$out/goal_policy_alone.png" \
+      --title "Task Goal: the Phase-1 policy alone (stage seed 2001)"
+    /usr/bin/python3 analysis/plot_trajectory.py "$out/goal_with.h5" --episode 50 --out "$out/goal_with_instinct.png" \
+      --title "Task Goal: the same policy with the chosen instinct" ;;
 esac
