@@ -86,7 +86,7 @@ def stratified_permutation(strata_a, strata_b, permutations, seed=20261222):
     rng = np.random.default_rng(seed)
     obs, expect, pieces = 0.0, 0.0, []
     for a, b in zip(strata_a, strata_b):
-        if not a or not b:
+        if len(a) == 0 or len(b) == 0:
             continue
         r = ranks(np.concatenate([a, b]))
         obs += r[: len(a)].sum()

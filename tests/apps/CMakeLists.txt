@@ -8,3 +8,7 @@ if(TARGET ir2l_apps_tests)
     target_compile_definitions(ir2l_apps_tests PRIVATE IR2L_MPIEXEC="${MPIEXEC_EXECUTABLE}")
   endif()
 endif()
+
+# analysis/pool_instincts.py's stratified permutation test against exact enumeration (numpy only)
+add_test(NAME analysis.pool_instincts COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/pool_instincts_check.py
+                                              ${PROJECT_SOURCE_DIR}/analysis)
