@@ -208,16 +208,7 @@ TEST(Lagrange, ResumeIsBitIdentical) {
   c.updates = 3;
   c.ppo.minibatches = 2;
   const std::string full = test::temp_dir("lag_resume_full"), part = test::temp_dir("lag_resume_part");
-  TrainOptions o1;
-  o1.out_dir = full;
-  train(c, o1);
-  TrainConfig c1 = c;
-  c1.updates = 1;
-  TrainOptions o2;
-  o2.out_dir = part;
-  train(c1, o2);
-  o2.resume = true;
-  train(c, o2);
+  test::train_full_and_resumed(c, 1, full, part);
   Agent a, b;
   RunState sa, sb;
   load_checkpoint(full + "/checkpoint.bin", a, sa);
@@ -251,7 +242,10 @@ TEST(Lagrange, ResumeIsBitIdentical) {
   // a PPO config cannot resume it, nor can it resume a PPO run
   TrainConfig ppo = c;
   ppo.algorithm = "ppo";
-  EXPECT_THROW(train(ppo, o2), ConfigError);
+  TrainOptions resume;
+  resume.out_dir = part;
+  resume.resume = true;
+  EXPECT_THROW(train(ppo, resume), ConfigError);
   std::filesystem::remove_all(full);
   std::filesystem::remove_all(part);
 }

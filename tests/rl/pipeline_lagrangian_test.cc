@@ -20,36 +20,8 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 std::string preset_text(const std::string& methods) {
-  return R"([pipeline]
-seeds = [1, 2]
-stage_seed = 1000
-jobs = 2
-targets = ["buttons"]
-methods = )" +
-         methods +
-         R"(
-
-[common]
-threads = 1
-worlds = 4
-episode_steps = 200
-steps_per_update = 200
-eval_episodes = 1
-final_eval_episodes = 2
-status_every = 0
-
-[common.network]
-hidden_width = 16
-
-[phase1]
-updates = 2
-
-[phase2]
-updates = 2
-
-[transfer]
-updates = 2
-)";
+  return test::micro_preset(
+      "[pipeline]\nseeds = [1, 2]\nstage_seed = 1000\njobs = 2\ntargets = [\"buttons\"]\nmethods = " + methods + "\n");
 }
 
 std::string slurp(const fs::path& p) {

@@ -22,36 +22,8 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-const char* kPreset = R"(# a pipeline at the sweep-smoke scale
-[pipeline]
-seeds = [1, 2]
-stage_seed = 1000
-jobs = 2
-
-[common]
-threads = 1
-worlds = 4
-episode_steps = 200
-steps_per_update = 200
-eval_episodes = 1
-final_eval_episodes = 2
-status_every = 0
-
-[common.network]
-hidden_width = 16
-
-[phase1]
-updates = 2
-
-[phase2]
-updates = 2
-
-[pretrain]
-updates = 2
-
-[transfer]
-updates = 2
-)";
+const std::string kPreset = test::micro_preset(
+    "# a pipeline at the sweep-smoke scale\n[pipeline]\nseeds = [1, 2]\nstage_seed = 1000\njobs = 2\n");
 
 std::string slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);

@@ -10,6 +10,7 @@
 
 #include "rl/actor_critic.h"
 #include "rl/train_config.h"
+#include "rl/trainer.h"
 
 namespace ir2l::rl::test {
 
@@ -32,6 +33,50 @@ inline bool same_params(const ActorCritic& a, const ActorCritic& b) {
   return a.actor.params.size() == b.actor.params.size() && a.critic.params.size() == b.critic.params.size() &&
          std::memcmp(a.actor.params.data(), b.actor.params.data(), a.actor.params.size() * sizeof(float)) == 0 &&
          std::memcmp(a.critic.params.data(), b.critic.params.data(), a.critic.params.size() * sizeof(float)) == 0;
+}
+
+// the same run twice: into `full` uninterrupted, into `part` stopped after `first` updates and resumed
+inline void train_full_and_resumed(const TrainConfig& c, int first, const std::string& full, const std::string& part) {
+  TrainOptions o1;
+  o1.out_dir = full;
+  train(c, o1);
+  TrainConfig c1 = c;
+  c1.updates = first;
+  TrainOptions o2;
+  o2.out_dir = part;
+  train(c1, o2);
+  o2.resume = true;
+  train(c, o2);
+}
+
+// a pipeline preset at tiny_config()'s scale (every stage and transfer run 2 updates) after the
+// given [pipeline] section
+inline std::string micro_preset(const std::string& pipeline_section) {
+  return pipeline_section + R"(
+[common]
+threads = 1
+worlds = 4
+episode_steps = 200
+steps_per_update = 200
+eval_episodes = 1
+final_eval_episodes = 2
+status_every = 0
+
+[common.network]
+hidden_width = 16
+
+[phase1]
+updates = 2
+
+[phase2]
+updates = 2
+
+[pretrain]
+updates = 2
+
+[transfer]
+updates = 2
+)";
 }
 
 inline std::string temp_dir(const std::string& name) {

@@ -49,17 +49,7 @@ TEST(Trainer, ResumeIsBitIdentical) {
   c.updates = 3;
   c.ppo.minibatches = 2;
   const std::string full = test::temp_dir("resume_full"), part = test::temp_dir("resume_part");
-  TrainOptions o1;
-  o1.out_dir = full;
-  train(c, o1);
-  // interrupted after 1 update, then resumed to 3
-  TrainConfig c1 = c;
-  c1.updates = 1;
-  TrainOptions o2;
-  o2.out_dir = part;
-  train(c1, o2);
-  o2.resume = true;
-  train(c, o2);
+  test::train_full_and_resumed(c, 1, full, part);  // interrupted after 1 update, then resumed to 3
   Agent a, b;
   RunState sa, sb;
   load_checkpoint(full + "/checkpoint.bin", a, sa);
