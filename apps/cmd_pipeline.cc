@@ -100,10 +100,11 @@ void add_pipeline_command(CLI::App& app) {
   cmd->add_flag("--resume", opt->resume,
                 "Continue an interrupted pipeline of the same experiment (same resolved configuration; jobs and "
                 "threads may differ): finished runs are reused, others resumed");
-  cmd->add_option("--stop-after", args->stop_after,
-                  "Time limit of this invocation (e.g. 2.5h, 90m, 3600s): past it no run starts, and running runs "
-                  "stop after their current update with a checkpoint (exit code 3); --resume continues the folder "
-                  "with the results of an uninterrupted pipeline (a stage per machine session, docs/TRAINING.md)");
+  cmd->add_option(
+      "--stop-after", args->stop_after,
+      "Time limit of this invocation (e.g. 2.5h, 90m, 3600s): past it no run starts, and running runs "
+      "stop after their current update with a checkpoint (exit code 3); --resume continues the folder "
+      "with the results of an uninterrupted pipeline (one piece per batch job or machine, docs/TRAINING.md)");
   cmd->add_option("--record-every", args->record_every,
                   "Record the training rollout of updates 1, K+1, ... of every run (rollouts/update_NNNN.h5; 0: none)")
       ->capture_default_str();
