@@ -20,6 +20,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from compare_methods import DataError, load_runs, mann_whitney_u, summary_of  # noqa: E402
 from plot_style import TASK_TITLES, plt, save  # noqa: E402
+from run_data import DataError as RunDataError  # noqa: E402
 from run_data import load_progress  # noqa: E402
 
 STAGE_PANELS = (
@@ -38,7 +39,7 @@ def stage_curve(root, stage, column):
     run = os.path.join(root, stage)
     try:
         p = load_progress(run)
-    except DataError:
+    except (DataError, RunDataError):  # a folder without this stage (e.g. transfer runs alone)
         return None
     return p.get(column)
 
@@ -51,7 +52,7 @@ def transfer_curves(root, target, method, column):
     for name in sorted(os.listdir(d)):
         try:
             p = load_progress(os.path.join(d, name))
-        except DataError:
+        except (DataError, RunDataError):
             continue
         if column in p:
             curves.append(p[column])
@@ -111,6 +112,9 @@ def draw(a_root, b_root, labels, path):
                     ax.fill_between(x, q25, q75, color=c, alpha=0.2, lw=0)
                 ax.set_title(f"{TASK_TITLES.get(target, target)}, {method}: {what}", fontsize=9)
                 ax.set_xlabel("update")
+    for ax in axes.flat:  # a panel neither folder has data for (e.g. stages of transfer-only folders)
+        if not ax.lines:
+            ax.set_visible(False)
     fig.suptitle(f"{labels[0]} against {labels[1]} (median over seeds, 25-75 % band)", fontsize=11)
     fig.tight_layout()
     save(fig, path)
