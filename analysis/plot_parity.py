@@ -115,6 +115,9 @@ def draw(a_root, b_root, labels, path):
     for ax in axes.flat:  # a panel neither folder has data for (e.g. stages of transfer-only folders)
         if not ax.lines:
             ax.set_visible(False)
+    shown = [ax for ax in axes.flat if ax.get_visible()]
+    if shown and not axes[0][0].get_visible():
+        shown[0].legend(fontsize=8)
     fig.suptitle(f"{labels[0]} against {labels[1]} (median over seeds, 25-75 % band)", fontsize=11)
     fig.tight_layout()
     save(fig, path)
