@@ -20,6 +20,7 @@ void add_pipeline_command(CLI::App& app);
 void add_eval_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
 void add_sweep_command(CLI::App& app);
+void add_checkpoint_command(CLI::App& app);
 
 // runs `body`; prints "ir2l <name>: <what>" and exits with exit_code_of(e) on any exception
 void run_command(const std::string& name, const std::function<void()>& body);

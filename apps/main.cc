@@ -76,6 +76,7 @@ int main(int argc, char** argv) {
   ir2l::apps::add_eval_command(app);
   ir2l::apps::add_bench_command(app);
   ir2l::apps::add_sweep_command(app);
+  ir2l::apps::add_checkpoint_command(app);
   app.footer(ir2l::apps::kExitCodes);
   for (CLI::App* sub : app.get_subcommands({})) {
     const std::string f = sub->get_footer();

@@ -232,8 +232,9 @@ void load_checkpoint(const std::string& path, Agent& agent, RunState& state) {
     const ActorCritic& p = *a.policy;
     a.cost_critic.emplace(value_tower(p.shape()));
     r.vec(a.cost_critic->params, a.cost_critic->params.size(), "cost critic");
-    r.vec(s.adam.m_cost, a.cost_critic->params.size(), "cost critic's Adam m");
-    r.vec(s.adam.v_cost, a.cost_critic->params.size(), "cost critic's Adam v");
+    // the moments are empty in a weights-only checkpoint
+    r.vec(s.adam.m_cost, s.adam.m_actor.empty() ? 0 : a.cost_critic->params.size(), "cost critic's Adam m");
+    r.vec(s.adam.v_cost, s.adam.m_actor.empty() ? 0 : a.cost_critic->params.size(), "cost critic's Adam v");
     s.lagrange.lambda = r.pod<double>();
     s.lagrange.m = r.pod<double>();
     s.lagrange.v = r.pod<double>();
@@ -252,6 +253,15 @@ void load_checkpoint(const std::string& path, Agent& agent, RunState& state) {
   if (a.cost_critic) a.cost_critic->precision = p;
   agent = std::move(a);
   state = std::move(s);
+}
+
+bool has_optimizer_state(const RunState& state) { return !state.adam.m_actor.empty(); }
+
+void strip_optimizer(RunState& state) {
+  state.adam = AdamState{};
+  const double lambda = state.lagrange.lambda;
+  state.lagrange = LagrangeState{};
+  state.lagrange.lambda = lambda;
 }
 
 }  // namespace ir2l::rl

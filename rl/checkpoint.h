@@ -8,6 +8,8 @@
 // Loading refuses a wrong magic, another version, a truncated file or a checksum mismatch with
 // CheckpointError("<file>: <what>"). The loaded towers get the precision of the stored config
 // (`precision`, "fp32" when absent): a checkpoint records the precision it was trained in.
+// A weights-only checkpoint (strip_optimizer) stores the same sections with the Adam moments empty:
+// it starts later runs (a frozen policy or instinct, initial weights) but cannot resume its own.
 #pragma once
 
 #include <stdexcept>
@@ -25,5 +27,11 @@ struct CheckpointError : std::runtime_error {
 
 void save_checkpoint(const std::string& path, const Agent& agent, const RunState& state);
 void load_checkpoint(const std::string& path, Agent& agent, RunState& state);
+
+// whether the state holds the optimizer moments a resume needs
+bool has_optimizer_state(const RunState& state);
+// drops the Adam moments (and the step) of the towers and of PPO-Lagrangian's cost critic and lambda;
+// weights, counters, statistics and lambda stay
+void strip_optimizer(RunState& state);
 
 }  // namespace ir2l::rl

@@ -207,6 +207,9 @@ TrainResult train(TrainConfig cfg, const TrainOptions& opt) {
   state.config_text = to_toml(cfg);
   {
     const ActorCritic& t = trained_net(agent, cfg);
+    if (opt.resume && !has_optimizer_state(state))
+      throw CheckpointError(ckpt +
+                            ": weights only (no optimizer moments): it can start later runs but not resume its own");
     if (state.adam.m_actor.size() != t.actor.params.size() || state.adam.m_critic.size() != t.critic.params.size() ||
         state.adam.v_actor.size() != t.actor.params.size() || state.adam.v_critic.size() != t.critic.params.size())
       throw CheckpointError(ckpt + ": optimizer state does not match the trained network");
@@ -239,6 +242,10 @@ TrainResult train(TrainConfig cfg, const TrainOptions& opt) {
   PpoUpdater ppo(cfg.plain());
   const std::string label = opt.label.empty() ? cfg.phase : opt.label;
   const double samples_per_update = static_cast<double>(cfg.worlds) * cfg.steps_per_update;
+  // the status line's ETA: from the updates of this invocation (a resumed run's earlier pieces may
+  // have run on another machine or beside other work)
+  const int first_update = state.counters.update;
+  const double wall_before = state.counters.wall_s;
   while (state.counters.update < cfg.updates) {
     const auto t0 = Clock::now();
     UpdateRecord r;
@@ -297,7 +304,7 @@ TrainResult train(TrainConfig cfg, const TrainOptions& opt) {
     save_checkpoint(ckpt, agent, state);
     if (improved) save_checkpoint(best, agent, state);
     if (cfg.status_every > 0 && (u % cfg.status_every == 0 || u == cfg.updates)) {
-      const double eta = state.counters.wall_s / std::max(1, u) * (cfg.updates - u);
+      const double eta = (state.counters.wall_s - wall_before) / std::max(1, u - first_update) * (cfg.updates - u);
       std::printf(
           "[%s] update %d/%d | %.3g samples/s | ETA %s | eval ret %.3g cost %.0f | collisions %.0f (total %.0f)\n",
           label.c_str(), u, cfg.updates, samples_per_update / t_total, format_duration(eta).c_str(), ev.mean_return(),

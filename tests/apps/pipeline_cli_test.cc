@@ -1,7 +1,8 @@
 // The command line's contract through the binary: exit codes (2 bad input and usage, CLI11's parse
 // errors included; 1 a failure while running) and the --help footer of every command; every --help
 // shows defaults; ir2l pipeline in stages (--only, a missing stage); ir2l eval --json --task; ir2l
-// train with the shipped data/configs and refusing an experiment preset. Runs at a micro scale
+// train with the shipped data/configs and refusing an experiment preset; ir2l checkpoint info and
+// strip. Runs at a micro scale
 // (seconds).
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -80,7 +81,8 @@ class PipelineCli : public ::testing::Test {
 };
 
 TEST_F(PipelineCli, EveryHelpStatesTheExitCodesAndDefaults) {
-  for (const char* cmd : {"", "replay ", "rollout ", "train ", "pipeline ", "eval ", "bench ", "sweep "}) {
+  for (const char* cmd : {"", "replay ", "rollout ", "train ", "pipeline ", "eval ", "bench ", "sweep ", "checkpoint ",
+                          "checkpoint strip "}) {
     const Result r = run(std::string(cmd) + "--help");
     SCOPED_TRACE(cmd);
     EXPECT_EQ(r.code, 0);
@@ -129,6 +131,62 @@ TEST_F(PipelineCli, StopAfterExits3AndResumeFinishes) {
           "--set updates=2 --set network.hidden_width=8 --set final_eval_episodes=1 --threads 1 --resume");
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(fs::exists(path("t/final_eval.json")));
+}
+
+TEST_F(PipelineCli, CheckpointInfoAndTheWeightsOnlyCopy) {
+  // `ir2l eval --json` of a checkpoint without the file's name
+  const auto eval_without_file = [this](const std::string& file) {
+    const Result e = run("eval --json --episodes 2 --threads 1 --checkpoint " + path(file));
+    EXPECT_EQ(e.code, 0) << e.err;
+    nlohmann::json j = nlohmann::json::parse(e.out);
+    j.erase("checkpoint");
+    return j;
+  };
+  const std::string train =
+      "train --threads 1 --set worlds=2 --set episode_steps=100 --set steps_per_update=100 "
+      "--set updates=2 --set network.hidden_width=8 --set final_eval_episodes=2 --out ";
+  // a run stopped after its first update: a checkpoint that can resume
+  Result r = run(train + path("t") + " --stop-after 1e-6");
+  ASSERT_EQ(r.code, 3) << r.err;
+  const std::string full = path("t/checkpoint.bin"), slim = path("slim.bin");
+  r = run("checkpoint info " + full);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("update 1 of 2"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("can be resumed"), std::string::npos) << r.out;
+  r = run("checkpoint strip " + full + " " + slim);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_LT(fs::file_size(slim), fs::file_size(full));
+  r = run("checkpoint info --json " + slim);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json info = nlohmann::json::parse(r.out);
+  EXPECT_EQ(info["optimizer_state"], false);
+  EXPECT_EQ(info["update"], 1);
+  EXPECT_EQ(info["phase"], "policy");
+  EXPECT_EQ(info["policy"]["hidden_width"], 8);
+  // the same policy: the same evaluation
+  EXPECT_EQ(eval_without_file("t/checkpoint.bin"), eval_without_file("slim.bin"));
+  // nothing overwritten without --overwrite; not a checkpoint; a weights-only copy cannot resume its run
+  const auto before = fs::file_size(slim);
+  expect_error(run("checkpoint strip " + full + " " + slim), 2, "slim.bin: exists");
+  EXPECT_EQ(fs::file_size(slim), before);
+  std::ofstream(path("junk.bin")) << "not a checkpoint";
+  expect_error(run("checkpoint info " + path("junk.bin")), 2, "junk.bin: not an ir2l checkpoint");
+  expect_error(run("checkpoint strip " + path("junk.bin") + " " + path("out.bin")), 2, "junk.bin");
+  EXPECT_FALSE(fs::exists(path("out.bin")));
+  expect_error(run("checkpoint"), 2, "subcommand");
+  r = run("checkpoint strip --overwrite " + full + " " + full);  // in place
+  ASSERT_EQ(r.code, 0) << r.err;
+  expect_error(run(train + path("t") + " --resume"), 2, "checkpoint.bin: weights only");
+  EXPECT_FALSE(fs::exists(path("t/final_eval.json")));
+  // PPO-Lagrangian: the cost critic's moments go too, lambda stays
+  r = run(train + path("lag") + " --set algorithm=ppo_lagrangian --set updates=1");
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = run("checkpoint strip " + path("lag/checkpoint.bin") + " " + path("lag.bin"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = run("checkpoint info --json " + path("lag.bin"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["cost_critic"], true);
+  EXPECT_EQ(eval_without_file("lag.bin"), eval_without_file("lag/checkpoint.bin"));
 }
 
 TEST_F(PipelineCli, StagesMissingStageFailedRunEvalAndConfigs) {

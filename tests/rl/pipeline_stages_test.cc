@@ -178,7 +178,7 @@ TEST_F(PipelineStages, WeightsOnlyCheckpointsStartPhase2AndTheTransferRuns) {
     Agent agent;
     RunState state;
     load_checkpoint((dir("whole") / stage / file).string(), agent, state);
-    state.adam = AdamState{};
+    strip_optimizer(state);  // ir2l checkpoint strip
     save_checkpoint((dir("slim") / stage / file).string(), agent, state);
     ASSERT_LT(fs::file_size(dir("slim") / stage / file), fs::file_size(dir("whole") / stage / file));
   }
