@@ -56,9 +56,12 @@ bool looks_like_run(const fs::path& d) {
 void check_resume_config(const TrainConfig& cfg, const std::string& stored, const std::string& file) {
   TrainConfig a;
   apply_toml(a, stored, file);
-  // updates may grow; thread counts do not change what a run computes
+  // updates may grow; thread counts do not change what a run computes; the frozen networks come
+  // from the checkpoint, so where their files were read at the start (policy_checkpoint,
+  // instinct_checkpoint) does not matter: a stopped run's folder may move to another machine
   std::string there, here;
-  const std::string key = first_config_difference(a, cfg, {"updates", "threads", "rollout_threads"}, &there, &here);
+  const std::string key = first_config_difference(
+      a, cfg, {"updates", "threads", "rollout_threads", "policy_checkpoint", "instinct_checkpoint"}, &there, &here);
   if (!key.empty())
     throw ConfigError(file + ": the checkpoint's config differs from this one: key '" + key + "' is " + there +
                       " there, " + here + " here (resume needs the same config)");

@@ -108,6 +108,49 @@ TEST(Trainer, StoppedAtTheTimeLimitResumesToTheSameRun) {
   std::filesystem::remove_all(part);
 }
 
+TEST(Trainer, AStoppedRunContinuesInAnotherFolder) {
+  // a Phase-2 run stopped part-way, its folder and its frozen policy's file moved (another machine):
+  // the resume reads the frozen networks from the checkpoint, so the new paths change nothing
+  namespace fs = std::filesystem;
+  TrainConfig c = test::tiny_config();
+  c.updates = 1;
+  const std::string p1 = test::temp_dir("moved_p1"), whole = test::temp_dir("moved_whole"),
+                    part = test::temp_dir("moved_part"), p1b = test::temp_dir("moved_p1b"),
+                    partb = test::temp_dir("moved_partb");
+  TrainOptions o;
+  o.out_dir = p1;
+  train(c, o);
+  TrainConfig c2 = c;
+  c2.phase = "instinct";
+  c2.updates = 3;
+  c2.policy_checkpoint = p1 + "/checkpoint.bin";
+  o.out_dir = whole;
+  const TrainResult w = train(c2, o);
+  TrainOptions stop;
+  stop.out_dir = part;
+  stop.deadline = std::chrono::steady_clock::now();
+  ASSERT_TRUE(train(c2, stop).stopped);
+  fs::rename(p1, p1b);
+  fs::rename(part, partb);
+  c2.policy_checkpoint = p1b + "/checkpoint.bin";
+  TrainOptions resume;
+  resume.out_dir = partb;
+  resume.resume = true;
+  const TrainResult r = train(c2, resume);
+  EXPECT_EQ(r.final_eval.returns, w.final_eval.returns);
+  EXPECT_EQ(r.counters.collisions, w.counters.collisions);
+  // a key that changes the run still does
+  c2.instinct.reward.hazard_punishment += 1;
+  c2.updates = 4;
+  try {
+    train(c2, resume);
+    ADD_FAILURE() << "a changed key was resumed";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("hazard_punishment"), std::string::npos) << e.what();
+  }
+  for (const auto& d : {p1b, whole, partb}) fs::remove_all(d);
+}
+
 TEST(Trainer, OneAndTwoThreadsGiveIdenticalResults) {
   TrainConfig c = test::tiny_config();
   c.network.hidden_width = 40;
