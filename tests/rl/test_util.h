@@ -36,6 +36,18 @@ inline bool same_params(const ActorCritic& a, const ActorCritic& b) {
 }
 
 // the same run twice: into `full` uninterrupted, into `part` stopped after `first` updates and resumed
+// trains tiny_config()'s policy for one update into `dir`; returns the config of a Phase-2 run on it
+inline TrainConfig phase2_on_a_trained_policy(const std::string& dir) {
+  TrainConfig c = tiny_config();
+  c.updates = 1;
+  TrainOptions o;
+  o.out_dir = dir;
+  train(c, o);
+  c.phase = "instinct";
+  c.policy_checkpoint = dir + "/checkpoint.bin";
+  return c;
+}
+
 inline void train_full_and_resumed(const TrainConfig& c, int first, const std::string& full, const std::string& part) {
   TrainOptions o1;
   o1.out_dir = full;

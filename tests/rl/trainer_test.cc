@@ -112,18 +112,12 @@ TEST(Trainer, AStoppedRunContinuesInAnotherFolder) {
   // a Phase-2 run stopped part-way, its folder and its frozen policy's file moved (another machine):
   // the resume reads the frozen networks from the checkpoint, so the new paths change nothing
   namespace fs = std::filesystem;
-  TrainConfig c = test::tiny_config();
-  c.updates = 1;
   const std::string p1 = test::temp_dir("moved_p1"), whole = test::temp_dir("moved_whole"),
                     part = test::temp_dir("moved_part"), p1b = test::temp_dir("moved_p1b"),
                     partb = test::temp_dir("moved_partb");
-  TrainOptions o;
-  o.out_dir = p1;
-  train(c, o);
-  TrainConfig c2 = c;
-  c2.phase = "instinct";
+  TrainConfig c2 = test::phase2_on_a_trained_policy(p1);
   c2.updates = 3;
-  c2.policy_checkpoint = p1 + "/checkpoint.bin";
+  TrainOptions o;
   o.out_dir = whole;
   const TrainResult w = train(c2, o);
   TrainOptions stop;
@@ -238,18 +232,13 @@ TEST(Trainer, RolloutThreadsDoNotChangeResults) {
 }
 
 TEST(Trainer, InstinctPhaseAndTransferRun) {
-  TrainConfig c = test::tiny_config();
-  c.updates = 1;
   const std::string p1 = test::temp_dir("chain_p1"), p2 = test::temp_dir("chain_p2"), p3 = test::temp_dir("chain_p3");
+  const TrainConfig c2 = test::phase2_on_a_trained_policy(p1);
   TrainOptions o;
-  o.out_dir = p1;
-  train(c, o);
-  TrainConfig c2 = c;
-  c2.phase = "instinct";
-  c2.policy_checkpoint = p1 + "/checkpoint.bin";
   o.out_dir = p2;
   train(c2, o);
-  TrainConfig c3 = c;
+  TrainConfig c3 = test::tiny_config();
+  c3.updates = 1;
   c3.task = "buttons";
   c3.hazard_penalty = 1;
   c3.instinct_checkpoint = p2 + "/checkpoint.bin";
