@@ -105,6 +105,17 @@ TEST_F(RecordingTest, PipelineWritesMetricsEpisodesAndPlots) {
   const std::string check = std::string("/usr/bin/python3 ") + IR2L_APPS_TEST_DIR + "/check_png.py" + files + " >" +
                             path("check.txt") + " 2>&1";
   EXPECT_EQ(std::system(check.c_str()), 0) << slurp(path("check.txt"));
+  // the stages' learning curves (analysis/plot_stages.py) of a folder with some stages only, one running
+  const std::string partial = path("partial");
+  fs::create_directories(partial);
+  for (const char* stage : {"phase1", "phase2"})
+    fs::copy(out + "/" + stage, partial + "/" + stage, fs::copy_options::recursive);
+  fs::remove(partial + "/phase2/final_eval.json");
+  const std::string stages = std::string("/usr/bin/python3 ") + IR2L_SOURCE_DIR + "/analysis/plot_stages.py " +
+                             partial + " --out " + path("stages.png") + " >" + path("stages.txt") +
+                             " 2>&1 && /usr/bin/python3 " + IR2L_APPS_TEST_DIR + "/check_png.py " + path("stages.png") +
+                             " >>" + path("stages.txt") + " 2>&1";
+  EXPECT_EQ(std::system(stages.c_str()), 0) << slurp(path("stages.txt"));
 
   // resumed without a plotting Python: every run reused, a note instead of plots, still success
   fs::remove_all(out + "/plots");
