@@ -25,7 +25,8 @@ build=build/bf16-check
   echo "model: $model"
   echo "cores: $(nproc)"
   echo "git: $(git rev-parse --short=12 HEAD 2>/dev/null || echo unknown)"
-  echo "flags: $(grep -m1 -o -w 'avx512f\|avx512_bf16\|amx_tile\|amx_bf16' /proc/cpuinfo | sort -u | tr '\n' ' ')"
+  flags=$(grep -m1 -o -w 'avx512f\|avx512_bf16\|amx_tile\|amx_bf16' /proc/cpuinfo | sort -u | tr '\n' ' ')
+  echo "flags: ${flags:-none of avx512f, avx512_bf16, amx_tile, amx_bf16}"
   echo "load before: $(cut -d' ' -f1-3 /proc/loadavg)"
 } | tee "$out/cpu.txt"
 
@@ -44,12 +45,13 @@ tests_ok=1
 for t in kernels/ir2l_kernels_tests:'Bf16*' rl/ir2l_rl_tests:'Precision.*:RolloutLayout.*'; do
   "$build/tests/${t%%:*}" --gtest_filter="${t#*:}" >> "$out/tests.log" 2>&1 || tests_ok=0
 done
-grep -E '^\[ bf16 \]|PASSED|FAILED|SKIPPED' "$out/tests.log" | sort | uniq -c
+grep -E '^\[ bf16 \]|^\[  (PASSED|FAILED|SKIPPED) ' "$out/tests.log"
 
 echo "== ir2l bench --precision bf16 --paper-update (median of 5 repeats)"
 "$build/apps/ir2l" bench --precision bf16 --paper-update --no-log --tasks goal --worlds 1024 --env-steps 100 \
   --repeats 5 --json --csv "$out/bench.csv" > "$out/bench.json" 2> "$out/bench.log"
 
+echo "load after: $(cut -d' ' -f1-3 /proc/loadavg)" >> "$out/cpu.txt"
 /usr/bin/python3 scripts/bf16_summary.py "$out" "$tests_ok"
 echo "== files in $out"
 [ "$tests_ok" = 1 ] || { echo "bf16-check: a BF16 test failed (see $out/tests.log)" >&2; exit 1; }
