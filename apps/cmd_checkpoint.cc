@@ -87,11 +87,9 @@ void run_info(const CheckpointArgs& args) {
 }
 
 void run_strip(const CheckpointArgs& args) {
-  std::error_code ec;
-  const bool same = fs::exists(args.out, ec) && fs::equivalent(args.in, args.out, ec);
+  std::error_code ec;  // with --overwrite the output may be the input: the write is atomic
   if (!args.overwrite && fs::exists(args.out, ec))
     throw OutputError(args.out + ": exists (pass --overwrite to replace it)");
-  if (same && !args.overwrite) throw std::invalid_argument("strip: input and output are the same file");
   rl::Agent agent;
   rl::RunState state;
   rl::load_checkpoint(args.in, agent, state);

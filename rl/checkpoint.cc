@@ -233,8 +233,9 @@ void load_checkpoint(const std::string& path, Agent& agent, RunState& state) {
     a.cost_critic.emplace(value_tower(p.shape()));
     r.vec(a.cost_critic->params, a.cost_critic->params.size(), "cost critic");
     // the moments are empty in a weights-only checkpoint
-    r.vec(s.adam.m_cost, s.adam.m_actor.empty() ? 0 : a.cost_critic->params.size(), "cost critic's Adam m");
-    r.vec(s.adam.v_cost, s.adam.m_actor.empty() ? 0 : a.cost_critic->params.size(), "cost critic's Adam v");
+    const std::size_t moments = s.adam.m_actor.empty() ? 0 : a.cost_critic->params.size();
+    r.vec(s.adam.m_cost, moments, "cost critic's Adam m");
+    r.vec(s.adam.v_cost, moments, "cost critic's Adam v");
     s.lagrange.lambda = r.pod<double>();
     s.lagrange.m = r.pod<double>();
     s.lagrange.v = r.pod<double>();
