@@ -102,7 +102,7 @@ void add_pipeline_command(CLI::App& app) {
                 "threads may differ): finished runs are reused, others resumed");
   cmd->add_option(
       "--stop-after", args->stop_after,
-      "Time limit of this invocation (e.g. 2.5h, 90m, 3600s): past it no run starts, and running runs "
+      "Time limit of this invocation (e.g. 2.5h, 90m, 2h10m, 3600s): past it no run starts, and running runs "
       "stop after their current update with a checkpoint (exit code 3); --resume continues the folder "
       "with the results of an uninterrupted pipeline (one piece per batch job or machine, docs/TRAINING.md)");
   cmd->add_option("--record-every", args->record_every,

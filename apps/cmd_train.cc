@@ -101,9 +101,10 @@ void add_train_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--resume", args->resume, "Continue the run in --out from its checkpoint (bit-identical results)");
   cmd->add_flag("--overwrite", args->overwrite, "Replace an existing run folder");
-  cmd->add_option("--stop-after", args->stop_after,
-                  "Time limit (e.g. 2.5h, 90m, 3600s): the update that ends past it is the last, with its checkpoint; "
-                  "the run stops unfinished (exit code 3) and --resume continues it with the same results");
+  cmd->add_option(
+      "--stop-after", args->stop_after,
+      "Time limit (e.g. 2.5h, 90m, 2h10m, 3600s): the update that ends past it is the last, with its checkpoint; "
+      "the run stops unfinished (exit code 3) and --resume continues it with the same results");
   cmd->add_option("--record-every", args->record_every,
                   "Record the training rollout of updates 1, K+1, 2K+1, ... to rollouts/update_NNNN.h5 (0: none)")
       ->capture_default_str();

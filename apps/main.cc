@@ -1,4 +1,5 @@
 // ir2l: instinct-regulated RL at batch scale. Subcommands in apps/cmd_*.cc.
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
@@ -38,19 +39,41 @@ void run_command(const std::string& name, const std::function<void()>& body) {
   }
 }
 
+// a number with an optional unit (s, m, h: "90m", "2.5h", "3600"), or a sum of such terms with units
+// in the order h, m, s ("2h10m", "1h30m15s"); positive in all
 double parse_duration(const std::string& flag, const std::string& text) {
-  std::size_t used = 0;
-  double v = -1;
-  try {
-    v = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
+  const auto bad = [&] {
+    return std::invalid_argument(flag + " '" + text +
+                                 "': expected a positive duration such as 2.5h, 90m, 2h10m or 3600s");
+  };
+  const std::string units = "hms";
+  double total = 0;
+  std::size_t pos = 0, next_unit = 0;
+  while (pos < text.size()) {
+    if (!(std::isdigit(static_cast<unsigned char>(text[pos])) || text[pos] == '.')) throw bad();
+    std::size_t used = 0;
+    double v = -1;
+    try {
+      v = std::stod(text.substr(pos), &used);
+    } catch (const std::exception&) {
+      throw bad();
+    }
+    pos += used;
+    double scale = 1;
+    if (pos < text.size()) {
+      const std::size_t u = units.find(text[pos]);
+      if (u == std::string::npos || u < next_unit) throw bad();
+      scale = u == 0 ? 3600 : u == 1 ? 60 : 1;
+      next_unit = u + 1;
+      ++pos;
+    } else if (next_unit > 0) {
+      throw bad();  // "2h10": a bare number only on its own
+    }
+    if (!(v >= 0) || !std::isfinite(v)) throw bad();
+    total += v * scale;
   }
-  const std::string unit = text.substr(used);
-  const double scale = unit.empty() || unit == "s" ? 1 : unit == "m" ? 60 : unit == "h" ? 3600 : -1;
-  if (used == 0 || scale < 0 || !(v > 0) || !std::isfinite(v))
-    throw std::invalid_argument(flag + " '" + text + "': expected a positive duration such as 2.5h, 90m or 3600s");
-  return v * scale;
+  if (!(total > 0) || !std::isfinite(total)) throw bad();
+  return total;
 }
 
 sim::TaskParams resolve_task(const std::string& task_name, const std::string& preset_path) {

@@ -249,6 +249,10 @@ TrainResult train(TrainConfig cfg, const TrainOptions& opt) {
   // have run on another machine or beside other work)
   const int first_update = state.counters.update;
   const double wall_before = state.counters.wall_s;
+  if (opt.resume) {  // the first status line may be minutes away
+    std::printf("[%s] resuming after update %d/%d (%s)\n", label.c_str(), first_update, cfg.updates, ckpt.c_str());
+    std::fflush(stdout);
+  }
   while (state.counters.update < cfg.updates) {
     const auto t0 = Clock::now();
     UpdateRecord r;

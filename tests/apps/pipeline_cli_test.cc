@@ -113,8 +113,11 @@ TEST_F(PipelineCli, StopAfterExits3AndResumeFinishes) {
   const std::string base = "pipeline --preset " + path("micro.toml") + " --out " + path("p") + " --no-plots";
   expect_error(run(base + " --stop-after soon"), 2, "--stop-after 'soon'");
   expect_error(run(base + " --stop-after -5m"), 2, "--stop-after '-5m'");
+  expect_error(run(base + " --stop-after 10m2h"), 2, "--stop-after '10m2h'");  // units in the order h, m, s
+  expect_error(run(base + " --stop-after 2h10"), 2, "--stop-after '2h10'");    // a bare number only alone
+  expect_error(run(base + " --stop-after 0h0m"), 2, "--stop-after '0h0m'");
   EXPECT_FALSE(fs::exists(path("p")));
-  Result r = run(base + " --stop-after 0.000001s");  // past before the first update ends
+  Result r = run(base + " --stop-after 0h0.000001s");  // past before the first update ends
   EXPECT_EQ(r.code, 3) << r.err;
   EXPECT_NE(r.out.find("stopped at the time limit"), std::string::npos) << r.out;
   EXPECT_FALSE(fs::exists(path("p/summary.json")));
@@ -130,6 +133,7 @@ TEST_F(PipelineCli, StopAfterExits3AndResumeFinishes) {
           " --set worlds=2 --set episode_steps=100 --set steps_per_update=100 "
           "--set updates=2 --set network.hidden_width=8 --set final_eval_episodes=1 --threads 1 --resume");
   EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("resuming after update 1/2"), std::string::npos) << r.out;  // before the update's minutes
   EXPECT_TRUE(fs::exists(path("t/final_eval.json")));
 }
 
