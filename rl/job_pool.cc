@@ -1,12 +1,15 @@
 #include "rl/job_pool.h"
 
+#include <algorithm>
 #include <condition_variable>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <mutex>
 #include <stdexcept>
 #include <thread>
 
+#include "common/atomic_file.h"
 #include "rl/trainer.h"
 
 namespace ir2l::rl {
@@ -68,6 +71,10 @@ bool train_or_resume(const TrainConfig& cfg, const std::string& dir, const std::
     std::fflush(stdout);
     return false;
   }
+  if (!fs::exists(d / "checkpoint.bin") && recorded_updates(dir) > 0)
+    throw OutputError((d / "checkpoint.bin").string() + ": missing: the run recorded " +
+                      std::to_string(recorded_updates(dir)) +
+                      " updates (progress.csv) and cannot continue without it; refusing to train it again over them");
   TrainOptions o;
   o.out_dir = dir;
   o.git_revision = git_revision;
@@ -78,6 +85,14 @@ bool train_or_resume(const TrainConfig& cfg, const std::string& dir, const std::
   o.deadline = deadline;
   train(cfg, o);
   return false;
+}
+
+int recorded_updates(const std::string& dir) {
+  std::ifstream in(std::filesystem::path(dir) / "progress.csv");
+  int lines = 0;
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty()) ++lines;
+  return std::max(0, lines - 1);  // the header
 }
 
 }  // namespace ir2l::rl

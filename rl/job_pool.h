@@ -26,9 +26,16 @@ void run_job_pool(std::vector<PoolJob>& jobs, int workers, const std::string& wh
 // interrupted, else trained fresh. Returns true when it was reused. Past `deadline` an unfinished
 // run is not started, and a running one stops after the update that crosses it (TrainOptions::deadline):
 // the folder is then left unfinished, to be resumed.
+// A folder whose progress.csv records updates but that has neither final_eval.json nor checkpoint.bin
+// (say, copied without its checkpoint) is refused (common/atomic_file.h's OutputError naming the
+// missing checkpoint) instead of trained again over the recorded files: the caller removes it to
+// train the run again.
 class TrainObserver;
 bool train_or_resume(const TrainConfig& cfg, const std::string& dir, const std::string& label,
                      const std::string& git_revision, TrainObserver* observer = nullptr,
                      std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max());
+
+// the updates a run folder's progress.csv records (0 without one)
+int recorded_updates(const std::string& dir);
 
 }  // namespace ir2l::rl

@@ -516,6 +516,19 @@ void PipelineSession::prepare(const std::string& workers) {
     }
   }
 
+  // a selected run stopped part-way continues from its checkpoint: without one, its recorded files
+  // are kept (--overwrite with --only for it trains it again)
+  if (exists && !s.opt.overwrite)
+    for (const RunJob& j : s.jobs) {
+      if (!j.selected || finished(j) || fs::exists(fs::path(j.dir) / "checkpoint.bin")) continue;
+      const int updates = recorded_updates(j.dir);
+      if (updates > 0)
+        throw OutputError((fs::path(j.dir) / "checkpoint.bin").string() + ": missing: run " + j.name +
+                          " stopped after update " + std::to_string(updates) +
+                          " (progress.csv) and continues only from it (copy it here, or --only " + j.selector +
+                          " --overwrite to train the run again)");
+    }
+
   // the folder
   if (exists && !s.opt.resume && !s.subset) fs::remove_all(s.out);
   for (const RunJob* j : redo) fs::remove_all(j->dir);

@@ -254,6 +254,33 @@ TEST_F(PipelineStages, ResumeComparesTheResolvedConfiguration) {
   EXPECT_EQ(slurp(dir("resumed") / "summary.json"), summary);
 }
 
+TEST_F(PipelineStages, AStoppedRunWithoutItsCheckpointIsRefusedNotTrainedAgain) {
+  // Phase 2 as a folder copied without its checkpoint: progress.csv and metrics, no final_eval.json
+  fs::copy(dir("whole"), dir("lost"), fs::copy_options::recursive);
+  fs::remove(dir("lost") / "phase2" / "final_eval.json");
+  fs::remove(dir("lost") / "phase2" / "checkpoint.bin");
+  const std::string progress = slurp(dir("lost") / "phase2" / "progress.csv");
+  PipelineOptions o = options("lost");
+  o.only = {"phase2"};
+  o.resume = true;
+  const std::string e = error_of(o);
+  EXPECT_NE(
+      e.find((dir("lost") / "phase2" / "checkpoint.bin").string() + ": missing: run phase2 stopped after update 2"),
+      std::string::npos)
+      << e;
+  EXPECT_NE(e.find("--only phase2 --overwrite"), std::string::npos) << e;
+  EXPECT_EQ(e.find('\n'), std::string::npos) << e;
+  o.only = {};  // the whole folder: the same refusal
+  EXPECT_NE(error_of(o).find("missing: run phase2"), std::string::npos);
+  EXPECT_EQ(slurp(dir("lost") / "phase2" / "progress.csv"), progress);
+  // as the message says: trained again, the same figures
+  o.only = {"phase2"};
+  o.resume = false;
+  o.overwrite = true;
+  run_pipeline(o);
+  EXPECT_EQ(figures(dir("lost") / "phase2"), figures(dir("whole") / "phase2"));
+}
+
 TEST_F(PipelineStages, SummaryHasTheStatisticsBlock) {
   const json s = read_json(dir("whole") / "summary.json");
   for (const char* target : {"buttons", "push"})
