@@ -71,9 +71,8 @@ bool train_or_resume(const TrainConfig& cfg, const std::string& dir, const std::
     std::fflush(stdout);
     return false;
   }
-  if (!fs::exists(d / "checkpoint.bin") && recorded_updates(dir) > 0)
-    throw OutputError((d / "checkpoint.bin").string() + ": missing: the run recorded " +
-                      std::to_string(recorded_updates(dir)) +
+  if (const int lost = updates_without_checkpoint(dir); lost > 0)
+    throw OutputError((d / "checkpoint.bin").string() + ": missing: the run recorded " + std::to_string(lost) +
                       " updates (progress.csv) and cannot continue without it; refusing to train it again over them");
   TrainOptions o;
   o.out_dir = dir;
@@ -87,8 +86,10 @@ bool train_or_resume(const TrainConfig& cfg, const std::string& dir, const std::
   return false;
 }
 
-int recorded_updates(const std::string& dir) {
-  std::ifstream in(std::filesystem::path(dir) / "progress.csv");
+int updates_without_checkpoint(const std::string& dir) {
+  const std::filesystem::path d(dir);
+  if (std::filesystem::exists(d / "final_eval.json") || std::filesystem::exists(d / "checkpoint.bin")) return 0;
+  std::ifstream in(d / "progress.csv");
   int lines = 0;
   for (std::string line; std::getline(in, line);)
     if (!line.empty()) ++lines;

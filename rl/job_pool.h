@@ -35,7 +35,8 @@ bool train_or_resume(const TrainConfig& cfg, const std::string& dir, const std::
                      const std::string& git_revision, TrainObserver* observer = nullptr,
                      std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max());
 
-// the updates a run folder's progress.csv records (0 without one)
-int recorded_updates(const std::string& dir);
+// the updates that an unfinished run folder's progress.csv records without a checkpoint.bin to
+// continue them (0 when the run is finished, has its checkpoint, or recorded none)
+int updates_without_checkpoint(const std::string& dir);
 
 }  // namespace ir2l::rl

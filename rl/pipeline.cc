@@ -520,8 +520,7 @@ void PipelineSession::prepare(const std::string& workers) {
   // are kept (--overwrite with --only for it trains it again)
   if (exists && !s.opt.overwrite)
     for (const RunJob& j : s.jobs) {
-      if (!j.selected || finished(j) || fs::exists(fs::path(j.dir) / "checkpoint.bin")) continue;
-      const int updates = recorded_updates(j.dir);
+      const int updates = j.selected ? updates_without_checkpoint(j.dir) : 0;
       if (updates > 0)
         throw OutputError((fs::path(j.dir) / "checkpoint.bin").string() + ": missing: run " + j.name +
                           " stopped after update " + std::to_string(updates) +
