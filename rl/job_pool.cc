@@ -27,12 +27,12 @@ void run_job_pool(std::vector<PoolJob>& jobs, int workers, const std::string& wh
         for (;;) {
           if (failed) return;
           bool any_waiting = false;
-          for (std::size_t i = 0; i < jobs.size() && pick == jobs.size(); ++i)
+          for (std::size_t i = 0; i < jobs.size(); ++i)
             if (state[i] == 0) {
               any_waiting = true;
               bool ready = true;
               for (int d : jobs[i].deps) ready = ready && state[static_cast<std::size_t>(d)] == 2;
-              if (ready) pick = i;
+              if (ready && (pick == jobs.size() || jobs[i].priority > jobs[pick].priority)) pick = i;
             }
           if (pick < jobs.size() || !any_waiting) break;
           cv.wait(lock);

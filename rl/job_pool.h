@@ -1,6 +1,7 @@
 // Independent training runs on a few worker threads (the pipeline's stages and runs, a sweep's
-// trials): each job starts once the jobs it depends on are done; after the first failure no new job
-// starts, and the failure is rethrown naming the job.
+// trials): each job starts once the jobs it depends on are done, the ready job of highest priority
+// first (in list order among equals); after the first failure no new job starts, and the failure is
+// rethrown naming the job.
 #pragma once
 
 #include <chrono>
@@ -17,6 +18,7 @@ struct PoolJob {
   std::vector<int> deps;  // indices of jobs that must finish first
   std::function<void()> run;
   std::string error;  // filled when run() threw
+  int priority = 0;   // e.g. a run to resume before those not started
 };
 
 // `what` starts the error message: "<what> <name> failed: <error>"

@@ -470,6 +470,10 @@ bool PipelineSession::run_job(const std::string& name) const {
 }
 
 bool PipelineSession::job_finished(const std::string& name) const { return finished(impl_->job(name)); }
+bool PipelineSession::job_stopped(const std::string& name) const {
+  const RunJob& j = impl_->job(name);
+  return !finished(j) && fs::exists(fs::path(j.dir) / "checkpoint.bin");
+}
 
 void PipelineSession::job_done(const std::string& name, bool trained) {
   std::lock_guard<std::mutex> lock(impl_->mu);
@@ -628,7 +632,8 @@ PipelineReport run_pipeline(const PipelineOptions& opt) {
            std::printf("[pipeline] %s\n", progress.done(static_cast<int>(k), name, !reused, elapsed).c_str());
            std::fflush(stdout);
          },
-         {}});
+         {},
+         session.job_stopped(j.name) ? 1 : 0});  // a stopped run goes on before new ones start
   }
   run_job_pool(pool, workers, "run");
   return session.finish();

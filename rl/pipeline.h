@@ -103,6 +103,8 @@ class PipelineSession {
   bool run_job(const std::string& name) const;
   void job_done(const std::string& name, bool trained);  // the scheduler's bookkeeping (thread-safe)
   bool job_finished(const std::string& name) const;      // its final_eval.json is there
+  // stopped part-way: its checkpoint.bin is there, no final_eval.json (the pool resumes it first)
+  bool job_stopped(const std::string& name) const;
   // summary.json once every run of the experiment is finished
   PipelineReport finish();
 

@@ -2,7 +2,8 @@
 // --only stages, then --shard 1/2 and 2/2 on copies of that folder (two machines), gathered and run
 // again give the figures of one whole run; weights-only checkpoints start Phase 2 and the transfer
 // runs; a missing or foreign earlier stage is one error naming the file; --resume compares the
-// resolved configuration (threads and jobs may differ); --set; the "statistics" block.
+// resolved configuration (threads and jobs may differ); a stopped run goes on before a new one
+// starts; --set; the "statistics" block.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -279,6 +280,27 @@ TEST_F(PipelineStages, AStoppedRunWithoutItsCheckpointIsRefusedNotTrainedAgain) 
   o.overwrite = true;
   run_pipeline(o);
   EXPECT_EQ(figures(dir("lost") / "phase2"), figures(dir("whole") / "phase2"));
+}
+
+TEST_F(PipelineStages, AResumedPipelineGoesOnWithItsStoppedRunBeforeStartingANewOne) {
+  // Phase 2 stopped with its checkpoint, pretraining not started: one worker resumes Phase 2 first,
+  // though pretraining comes before it in the experiment's order
+  fs::copy(dir("whole"), dir("order"), fs::copy_options::recursive);
+  fs::remove(dir("order") / "phase2" / "final_eval.json");
+  fs::remove_all(dir("order") / "pretrain");
+  PipelineOptions o = options("order");
+  o.only = {"phase2", "pretrain"};
+  o.resume = true;
+  o.jobs = 1;
+  ::testing::internal::CaptureStdout();
+  run_pipeline(o);
+  const std::string out = ::testing::internal::GetCapturedStdout();
+  const std::size_t phase2 = out.find("done (phase2)"), pretrain = out.find("done (pretrain)");
+  ASSERT_NE(phase2, std::string::npos) << out;
+  ASSERT_NE(pretrain, std::string::npos) << out;
+  EXPECT_LT(phase2, pretrain) << out;
+  for (const char* run : {"phase2", "pretrain"})
+    EXPECT_EQ(figures(dir("order") / run), figures(dir("whole") / run)) << run;
 }
 
 TEST_F(PipelineStages, SummaryHasTheStatisticsBlock) {
