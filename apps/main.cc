@@ -51,13 +51,23 @@ double parse_duration(const std::string& flag, const std::string& text) {
   std::size_t pos = 0, next_unit = 0;
   while (pos < text.size()) {
     if (!(std::isdigit(static_cast<unsigned char>(text[pos])) || text[pos] == '.')) throw bad();
+    // decimal digits with an optional exponent ("1e-6"), not what else std::stod reads ("0x10")
+    std::size_t end = text.find_first_not_of("0123456789.", pos);
+    if (end != std::string::npos && (text[end] == 'e' || text[end] == 'E')) {
+      std::size_t digits = end + 1;
+      if (digits < text.size() && (text[digits] == '+' || text[digits] == '-')) ++digits;
+      if (digits < text.size() && std::isdigit(static_cast<unsigned char>(text[digits])))
+        end = text.find_first_not_of("0123456789", digits);
+    }
+    const std::string number = text.substr(pos, end == std::string::npos ? std::string::npos : end - pos);
     std::size_t used = 0;
     double v = -1;
     try {
-      v = std::stod(text.substr(pos), &used);
+      v = std::stod(number, &used);
     } catch (const std::exception&) {
       throw bad();
     }
+    if (used != number.size()) throw bad();  // "1.2.3"
     pos += used;
     double scale = 1;
     if (pos < text.size()) {

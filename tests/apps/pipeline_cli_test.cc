@@ -116,6 +116,8 @@ TEST_F(PipelineCli, StopAfterExits3AndResumeFinishes) {
   expect_error(run(base + " --stop-after 10m2h"), 2, "--stop-after '10m2h'");  // units in the order h, m, s
   expect_error(run(base + " --stop-after 2h10"), 2, "--stop-after '2h10'");    // a bare number only alone
   expect_error(run(base + " --stop-after 0h0m"), 2, "--stop-after '0h0m'");
+  expect_error(run(base + " --stop-after 0x10"), 2, "--stop-after '0x10'");  // decimal only
+  expect_error(run(base + " --stop-after 1.2.3m"), 2, "--stop-after '1.2.3m'");
   EXPECT_FALSE(fs::exists(path("p")));
   Result r = run(base + " --stop-after 0h0.000001s");  // past before the first update ends
   EXPECT_EQ(r.code, 3) << r.err;
