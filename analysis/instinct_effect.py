@@ -132,9 +132,10 @@ def main():
         out = {
             "checkpoint": a.checkpoint,
             "alone": a.alone or a.checkpoint,
-            "phase": alone["phase"],
-            "task": alone["task"],
-            "update": alone["update"],
+            "phase": arms["current"]["phase"],
+            "task": arms["current"]["task"],
+            "update": arms["current"]["update"],
+            "alone_update": alone["update"],
             "episodes": a.episodes,
             "seed": alone["seed"],
             "instinct_input": {inp: compare(alone, arm) for inp, arm in arms.items()},
@@ -149,7 +150,8 @@ def main():
         sys.exit(2)
 
     print(f"{out['checkpoint']}: {out['phase']} update {out['update']}, task {out['task']}, "
-          f"{a.episodes} episodes (layout seed {out['seed']})")
+          f"{a.episodes} episodes (layout seed {out['seed']}); the policy alone from {out['alone']} "
+          f"(update {out['alone_update']})")
     print(f"{'instinct input':<15} {'figure':<13} {'alone: median [IQR]':>24} {'with: median [IQR]':>24} "
           f"{'ratio':>6} {'p (Wilcoxon)':>12} {'r':>6}")
     for inp, figs in out["instinct_input"].items():
