@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# The paper-scale figures from the committed folder run/ (README.md), as far as its finished runs go:
+#
+#   results/paper/figures.sh IR2L [OUT]   # e.g. build/rel/apps/ir2l; OUT defaults to results/paper
+#
+# Always: OUT/stages.png (the stages' learning curves). Once Phase 2 is finished: the paper's Figure 3
+# in figures, OUT/phase2_effect.json and .txt (analysis/instinct_effect.py: Phase 1's best policy
+# alone against the same policy with the instinct, 100 deterministic Task-Goal episodes of layout
+# seed 4242, exact Wilcoxon signed-rank tests), and drawn, OUT/goal_policy_alone.png and
+# OUT/goal_with_instinct.png (world 50 of the same layouts, fixed beforehand, not picked). Files it
+# writes are replaced; nothing else is touched. RUN (default results/paper/run) points it elsewhere.
+# (The transfer runs' figures, once there are finished ones: analysis/compare_methods.py and
+# analysis/plot_pipeline.py on a copy of the folder.)
+set -euo pipefail
+[ $# -ge 1 ] || { sed -n 2,4p "$0" >&2; exit 2; }
+ir2l=$(realpath "$1")
+here=$(cd "$(dirname "$0")" && pwd)
+run=$(realpath -m "${RUN:-$here/run}")
+out=$(realpath -m "${2:-$here}")
+py=/usr/bin/python3
+[ -x "$ir2l" ] || { echo "figures.sh: $1: not an executable" >&2; exit 2; }
+[ -f "$run/pipeline.json" ] || { echo "figures.sh: $run/pipeline.json: missing (not a pipeline folder)" >&2; exit 2; }
+cd "$here/../.."  # the repository root: analysis/
+mkdir -p "$out"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+
+$py analysis/plot_stages.py "$run" --out "$out/stages.png"
+
+if [ -f "$run/phase2/final_eval.json" ]; then
+  $py analysis/instinct_effect.py --ir2l "$ir2l" --checkpoint "$run/phase2/checkpoint.bin" \
+    --alone "$run/phase1/best.bin" --episodes 100 --seed 4242 --json "$tmp/phase2_effect.json" > "$tmp/phase2_effect.txt"
+  mv "$tmp/phase2_effect.json" "$tmp/phase2_effect.txt" "$out/"
+  for who in alone with; do
+    ck="$run/phase1/best.bin" && [ $who = with ] && ck="$run/phase2/checkpoint.bin"
+    "$ir2l" rollout --task goal --checkpoint "$ck" --worlds 100 --episodes 1 --seed 4242 \
+      --record-worlds 51 --scene --out "$tmp/goal_$who.h5" > /dev/null
+  done
+  $py analysis/plot_trajectory.py "$tmp/goal_alone.h5" --episode 50 --out "$out/goal_policy_alone.png" \
+    --title "Task Goal, paper scale: the Phase-1 policy alone"
+  $py analysis/plot_trajectory.py "$tmp/goal_with.h5" --episode 50 --out "$out/goal_with_instinct.png" \
+    --title "Task Goal, paper scale: the same policy with its Phase-2 instinct"
+fi
