@@ -22,6 +22,8 @@ import sys
 
 import numpy as np
 
+from run_data import write_json
+
 TARGETS = ("buttons", "push")
 BASELINES = ("random", "pretrained", "lagrangian")
 FIGURES = (
@@ -184,11 +186,7 @@ def main(argv=None):
         if os.path.exists(out) and not args.overwrite:
             raise DataError(f"{out}: exists (pass --overwrite to replace it)")
         print(table(stats))
-        tmp = out + ".tmp"
-        with open(tmp, "w") as f:
-            json.dump({"statistics": stats}, f, indent=2)
-            f.write("\n")
-        os.replace(tmp, out)
+        write_json(out, {"statistics": stats})
         print(f"wrote {out}")
     except DataError as e:
         print(f"compare_methods.py: {e}", file=sys.stderr)

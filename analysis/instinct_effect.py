@@ -27,6 +27,7 @@ import sys
 import numpy as np
 
 from pool_instincts import ranks
+from run_data import write_json
 
 FIGURES = (("return", "returns"), ("hazard_steps", "costs"), ("goals", "goals"))
 
@@ -161,10 +162,7 @@ def main():
                   f"{f['wilcoxon']['p_value']:12.3g} {f['wilcoxon']['rank_biserial']:6.3f}")
         print(f"{inp:<15} mean m {out['mean_modulation'][inp]:.3f}")
     if a.json:
-        tmp = a.json + ".tmp"
-        with open(tmp, "w") as f:
-            json.dump(out, f, indent=1)
-        os.replace(tmp, a.json)
+        write_json(a.json, out, indent=1)
 
 
 if __name__ == "__main__":

@@ -11,7 +11,6 @@ A figure "agrees" when each folder's median lies within the other's interquartil
 """
 
 import argparse
-import json
 import os
 import sys
 
@@ -21,7 +20,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from compare_methods import DataError, load_runs, mann_whitney_u, summary_of  # noqa: E402
 from plot_style import TASK_TITLES, plt, save  # noqa: E402
 from run_data import DataError as RunDataError  # noqa: E402
-from run_data import load_progress  # noqa: E402
+from run_data import load_progress, write_json  # noqa: E402
 
 STAGE_PANELS = (
     ("phase1", "Metrics/EvalRet", "Phase 1: evaluation reward"),
@@ -169,10 +168,7 @@ def main(argv=None):
         print(f"{args.a}, {args.b}: no finished transfer runs in common", file=sys.stderr)
         return 2
     if args.json:
-        tmp = args.json + ".tmp"
-        with open(tmp, "w") as f:
-            json.dump({"labels": labels, "a": args.a, "b": args.b, "comparison": stats}, f, indent=2)
-        os.replace(tmp, args.json)
+        write_json(args.json, {"labels": labels, "a": args.a, "b": args.b, "comparison": stats})
     if args.markdown or not args.json:
         print(markdown(stats, labels))
     return 0

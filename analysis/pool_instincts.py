@@ -23,7 +23,6 @@ matplotlib for --plot). Bad input: one line on stderr, exit code 2.
 """
 
 import argparse
-import json
 import os
 import re
 import sys
@@ -31,6 +30,7 @@ import sys
 import numpy as np
 
 from compare_methods import DataError, mann_whitney_u, seed_figures, summary_of
+from run_data import write_json
 
 TARGETS = ("buttons", "push")
 METHODS = ("ir2l", "random", "pretrained", "lagrangian")
@@ -238,11 +238,7 @@ def main(argv=None):
         return 2
     print(table(stats))
     if a.json:
-        tmp = a.json + ".tmp"
-        with open(tmp, "w") as f:
-            json.dump(stats, f, indent=1)
-            f.write("\n")
-        os.replace(tmp, a.json)
+        write_json(a.json, stats, indent=1)
         print(f"wrote {a.json}")
     if a.plot:
         plot(stats, a.plot)

@@ -4,6 +4,7 @@
     load_progress(run_dir)    metrics.h5 of a run folder, else its progress.csv (same columns)
     load_final_eval(run_dir)  final_eval.json as a dict
     Pipeline(dir)             a pipeline folder: targets, methods, seeds and run folders
+    write_json(path, obj)     a JSON file written whole or not at all (the analysis scripts' outputs)
 
 Needs only numpy and h5py (Debian: python3-numpy, python3-h5py).
 """
@@ -20,6 +21,15 @@ METHODS = ("ir2l", "random", "pretrained", "lagrangian")
 
 class DataError(Exception):
     """A file that is missing or not what it should be (the message names it)."""
+
+
+def write_json(path, obj, indent=2):
+    """obj as JSON at path: written to path.tmp, then renamed, so no half-written file looks valid."""
+    tmp = path + ".tmp"
+    with open(tmp, "w") as f:
+        json.dump(obj, f, indent=indent)
+        f.write("\n")
+    os.replace(tmp, path)
 
 
 def _open_h5(path):

@@ -24,6 +24,8 @@ import sys
 
 import numpy as np
 
+from run_data import write_json
+
 
 class DataError(Exception):
     pass
@@ -115,10 +117,7 @@ def main():
         print(f"{n:<10} median reward ratio {v['median_reward_ratio']:.3f}, median cost ratio {v['median_cost_ratio']:.3f}")
     print(f"choice: {choice} ({why})")
     if a.json:
-        tmp = a.json + ".tmp"
-        with open(tmp, "w") as f:
-            json.dump(out, f, indent=1)
-        os.replace(tmp, a.json)
+        write_json(a.json, out, indent=1)
 
 
 if __name__ == "__main__":
