@@ -130,7 +130,10 @@ def main():
             arms[inp] = evaluate(a.ir2l, a.checkpoint, a.episodes, a.seed, a.task, ["--instinct-input", inp])
             if arms[inp]["agent"] != "policy + instinct":
                 raise DataError(f"{a.checkpoint}: holds no instinct ({arms[inp]['agent']})")
+        version = subprocess.run([a.ir2l, "--version"], capture_output=True, text=True).stdout.strip()
         out = {
+            "command": " ".join(["instinct_effect.py"] + sys.argv[1:]),
+            "ir2l": version,  # "ir2l VERSION GIT_REVISION"
             "checkpoint": a.checkpoint,
             "alone": a.alone or a.checkpoint,
             "phase": arms["current"]["phase"],

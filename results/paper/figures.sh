@@ -21,6 +21,7 @@ py=/usr/bin/python3
 [ -x "$ir2l" ] || { echo "figures.sh: $1: not an executable" >&2; exit 2; }
 [ -f "$run/pipeline.json" ] || { echo "figures.sh: $run/pipeline.json: missing (not a pipeline folder)" >&2; exit 2; }
 cd "$here/../.."  # the repository root: analysis/
+run=$(realpath --relative-to=. "$run")  # the figures' files name it as from the repository root
 mkdir -p "$out"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
