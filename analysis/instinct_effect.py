@@ -19,7 +19,6 @@ Bad input: one line on stderr, exit code 2; a failing `ir2l eval`: exit code 1.
 """
 
 import argparse
-import json
 import os
 import subprocess
 import sys
@@ -27,13 +26,9 @@ import sys
 import numpy as np
 
 from pool_instincts import ranks
-from run_data import write_json
+from run_data import DataError, run_eval, write_json
 
 FIGURES = (("return", "returns"), ("hazard_steps", "costs"), ("goals", "goals"))
-
-
-class DataError(Exception):
-    pass
 
 
 def wilcoxon_signed_rank(d):
@@ -92,17 +87,7 @@ def compare(alone, arm):
 
 
 def evaluate(ir2l, checkpoint, episodes, seed, task, extra):
-    cmd = [ir2l, "eval", "--checkpoint", checkpoint, "--episodes", str(episodes), "--seed", str(seed), "--json"]
-    if task:
-        cmd += ["--task", task]
-    cmd += extra
-    r = subprocess.run(cmd, capture_output=True, text=True)
-    if r.returncode == 2:
-        raise DataError(r.stderr.strip().splitlines()[-1] if r.stderr.strip() else " ".join(cmd) + ": bad input")
-    if r.returncode != 0:
-        print(f"instinct_effect.py: {' '.join(cmd)} failed: {r.stderr.strip()}", file=sys.stderr)
-        sys.exit(1)
-    return json.loads(r.stdout)
+    return run_eval(ir2l, checkpoint, episodes, seed, (["--task", task] if task else []) + extra)
 
 
 def main():

@@ -5,6 +5,7 @@
     load_final_eval(run_dir)  final_eval.json as a dict
     Pipeline(dir)             a pipeline folder: targets, methods, seeds and run folders
     write_json(path, obj)     a JSON file written whole or not at all (the analysis scripts' outputs)
+    run_eval(ir2l, ck, ...)   `ir2l eval --json` of a checkpoint as a dict
 
 Needs only numpy and h5py (Debian: python3-numpy, python3-h5py).
 """
@@ -12,6 +13,8 @@ Needs only numpy and h5py (Debian: python3-numpy, python3-h5py).
 import csv
 import json
 import os
+import subprocess
+import sys
 
 import numpy as np
 
@@ -30,6 +33,20 @@ def write_json(path, obj, indent=2):
         json.dump(obj, f, indent=indent)
         f.write("\n")
     os.replace(tmp, path)
+
+
+def run_eval(ir2l, checkpoint, episodes, seed, extra=()):
+    """`ir2l eval --checkpoint CK --episodes N --seed S --json EXTRA...` as a dict. Its bad input
+    (exit code 2) raises DataError with its one line; any other failure exits this script with 1."""
+    cmd = [ir2l, "eval", "--checkpoint", checkpoint, "--episodes", str(episodes), "--seed", str(seed), "--json"]
+    cmd += list(extra)
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    if r.returncode == 2:
+        raise DataError(r.stderr.strip().splitlines()[-1] if r.stderr.strip() else " ".join(cmd) + ": bad input")
+    if r.returncode != 0:
+        print(f"{os.path.basename(sys.argv[0])}: {' '.join(cmd)} failed: {r.stderr.strip()}", file=sys.stderr)
+        sys.exit(1)
+    return json.loads(r.stdout)
 
 
 def _open_h5(path):

@@ -17,29 +17,18 @@ Bad input: one line on stderr, exit code 2; a failing `ir2l eval`: exit code 1.
 """
 
 import argparse
-import json
 import os
-import subprocess
 import sys
 
 import numpy as np
 
-from run_data import write_json
-
-
-class DataError(Exception):
-    pass
+from run_data import DataError, run_eval, write_json
 
 
 def evaluate(ir2l, checkpoint, episodes, seed):
     if not os.path.exists(checkpoint):
         raise DataError(f"{checkpoint}: missing (are the folder's stages finished?)")
-    cmd = [ir2l, "eval", "--checkpoint", checkpoint, "--episodes", str(episodes), "--seed", str(seed), "--json"]
-    r = subprocess.run(cmd, capture_output=True, text=True)
-    if r.returncode != 0:
-        print(f"select_phase2.py: {' '.join(cmd)} failed: {r.stderr.strip()}", file=sys.stderr)
-        sys.exit(1)
-    d = json.loads(r.stdout)
+    d = run_eval(ir2l, checkpoint, episodes, seed)
     m = d.get("modulations")  # mean m per episode, where this ir2l reports it
     return float(np.mean(d["returns"])), float(np.mean(d["costs"])), float(np.mean(m)) if m else float("nan")
 
