@@ -41,9 +41,10 @@ def save(fig, path):
     print(f"wrote {path}")
 
 
-def target_plot_main(name, description, plot_target, argv=None):
-    """The command line of a per-target pipeline figure: DIR --target T --out F.png; bad input is one
-    line on stderr and exit code 2."""
+def target_plot_main(name, description, plot_target, argv=None, in_progress_flag=False):
+    """The command line of a per-target pipeline figure: DIR --target T --out F.png (and with
+    in_progress_flag, --in-progress: a folder still running); bad input is one line on stderr and
+    exit code 2."""
     import argparse
     import sys
 
@@ -53,9 +54,13 @@ def target_plot_main(name, description, plot_target, argv=None):
     ap.add_argument("dir", help="pipeline output folder (ir2l pipeline --out DIR)")
     ap.add_argument("--target", required=True, help="buttons or push")
     ap.add_argument("--out", required=True, help="PNG file to write")
+    if in_progress_flag:
+        ap.add_argument(
+            "--in-progress", action="store_true", help="a folder still running or stopped: its started runs so far"
+        )
     a = ap.parse_args(argv)
     try:
-        pipe = Pipeline(a.dir)
+        pipe = Pipeline(a.dir, in_progress=getattr(a, "in_progress", False))
         if a.target not in pipe.targets:
             raise DataError(f"{a.dir}: no target '{a.target}' (has {', '.join(pipe.targets)})")
         apply_style()

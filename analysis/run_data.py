@@ -3,7 +3,8 @@
     load_metrics(path)        metrics.h5 -> {column: np.ndarray} (one value per update)
     load_progress(run_dir)    metrics.h5 of a run folder, else its progress.csv (same columns)
     load_final_eval(run_dir)  final_eval.json as a dict
-    Pipeline(dir)             a pipeline folder: targets, methods, seeds and run folders
+    Pipeline(dir)             a finished pipeline folder: targets, methods, seeds and run folders
+    Pipeline(dir, in_progress=True)  the same of a folder still running: its started runs only
     write_json(path, obj)     a JSON file written whole or not at all (the analysis scripts' outputs)
     run_eval(ir2l, ck, ...)   `ir2l eval --json` of a checkpoint as a dict
 
@@ -106,10 +107,17 @@ def load_final_eval(run_dir):
 
 
 class Pipeline:
-    """A pipeline output folder (ir2l pipeline --out DIR): summary.json and the run folders."""
+    """A pipeline output folder (ir2l pipeline --out DIR): summary.json and the run folders. With
+    in_progress, a folder that is still running or was stopped (no summary.json needed): its plan
+    from pipeline.json, cut to the runs that have started (a progress.csv or metrics.h5)."""
 
-    def __init__(self, root):
+    def __init__(self, root, in_progress=False):
         self.root = root
+        self.in_progress = in_progress
+        self.plan = {}
+        if in_progress:
+            self._read_plan()
+            return
         path = os.path.join(root, "summary.json")
         if not os.path.exists(path):
             raise DataError(f"{path}: no such file (not a finished pipeline folder)")
@@ -122,9 +130,39 @@ class Pipeline:
         ]
         self.methods = {t: [m for m in METHODS if m in results[t]] for t in self.targets}
 
+    def _read_plan(self):
+        path = os.path.join(self.root, "pipeline.json")
+        if not os.path.exists(path):
+            raise DataError(f"{path}: no such file (not a pipeline folder)")
+        with open(path) as f:
+            try:
+                doc = json.load(f)
+                spec, self.plan = doc["pipeline"], doc["runs"]
+                targets, seeds = list(spec["targets"]), list(spec["seeds"])
+            except (ValueError, KeyError, TypeError) as e:
+                raise DataError(f"{path}: not a pipeline plan ({e})") from None
+        self.summary = None
+        started = {name for name in self.plan if self._started(os.path.join(self.root, name))}
+        name = "{}/{}/seed{}".format
+        self.seeds = [s for s in seeds if any(name(t, m, s) in started for t in targets for m in METHODS)]
+        self.targets = [t for t in targets if any(name(t, m, s) in started for m in METHODS for s in seeds)]
+        self.methods = {
+            t: [m for m in METHODS if any(name(t, m, s) in started for s in self.seeds)] for t in self.targets
+        }
+
+    @staticmethod
+    def _started(run_dir):
+        return any(os.path.exists(os.path.join(run_dir, f)) for f in ("metrics.h5", "progress.csv"))
+
     def run_dir(self, target, method, seed):
         return os.path.join(self.root, target, method, f"seed{seed}")
 
     def runs(self, target, method):
-        """(seed, run folder) of every seed of a method on a target."""
-        return [(s, self.run_dir(target, method, s)) for s in self.seeds]
+        """(seed, run folder) of every seed of a method on a target (in progress: the started ones)."""
+        runs = [(s, self.run_dir(target, method, s)) for s in self.seeds]
+        return [(s, d) for s, d in runs if not self.in_progress or self._started(d)]
+
+    def planned_updates(self, target, method, seed):
+        """The updates a run is to have (pipeline.json), None where the folder has no plan."""
+        run = self.plan.get(f"{target}/{method}/seed{seed}", {})
+        return int(float(run["updates"])) if "updates" in run else None

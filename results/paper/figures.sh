@@ -7,10 +7,11 @@
 # in figures, OUT/phase2_effect.json and .txt (analysis/instinct_effect.py: Phase 1's best policy
 # alone against the same policy with the instinct, 100 deterministic Task-Goal episodes of layout
 # seed 4242, exact Wilcoxon signed-rank tests), and drawn, OUT/goal_policy_alone.png and
-# OUT/goal_with_instinct.png (world 50 of the same layouts, fixed beforehand, not picked). Files it
-# writes are replaced; nothing else is touched. RUN (default results/paper/run) points it elsewhere.
-# (The transfer runs' figures, once there are finished ones: analysis/compare_methods.py and
-# analysis/plot_pipeline.py on a copy of the folder.)
+# OUT/goal_with_instinct.png (world 50 of the same layouts, fixed beforehand, not picked). Once a
+# transfer run has started: OUT/<target>_training.png, its training curves as far as they go
+# (analysis/plot_training.py --in-progress). Files it writes are replaced; nothing else is touched.
+# RUN (default results/paper/run) points it elsewhere. (The finished transfer runs' statistics:
+# analysis/compare_methods.py on a copy of the folder.)
 set -euo pipefail
 [ $# -ge 1 ] || { sed -n 2,4p "$0" >&2; exit 2; }
 ir2l=$(realpath "$1")
@@ -42,3 +43,9 @@ if [ -f "$run/phase2/final_eval.json" ]; then
   $py analysis/plot_trajectory.py "$tmp/goal_with.h5" --episode 50 --out "$out/goal_with_instinct.png" \
     --title "Task Goal, paper scale: the same policy with its Phase-2 instinct"
 fi
+
+for target in buttons push; do
+  if [ -d "$run/$target" ]; then
+    $py analysis/plot_training.py "$run" --target "$target" --in-progress --out "$out/${target}_training.png"
+  fi
+done

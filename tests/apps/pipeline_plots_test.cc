@@ -1,12 +1,14 @@
 // `ir2l pipeline` end to end at a few seconds' size: every run has metrics.h5, each target's first
 // IR2L seed has its recorded evaluation episode (= episode 0 of the final evaluation), the
 // recorded training rollouts carry the instinct's actions and modulation, and DIR/plots/ holds
-// the six figures, each a real picture; without a plotting Python the pipeline notes it and succeeds.
+// the six figures, each a real picture; the stages' and the training curves of a folder still
+// running draw too; without a plotting Python the pipeline notes it and succeeds.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "io/metrics_writer.h"
 #include "io/rollout_reader.h"
@@ -116,6 +118,42 @@ TEST_F(RecordingTest, PipelineWritesMetricsEpisodesAndPlots) {
                              " 2>&1 && /usr/bin/python3 " + IR2L_APPS_TEST_DIR + "/check_png.py " + path("stages.png") +
                              " >>" + path("stages.txt") + " 2>&1";
   EXPECT_EQ(std::system(stages.c_str()), 0) << slurp(path("stages.txt"));
+  // the transfer runs' training curves of a folder still running (plot_training.py --in-progress):
+  // IR2L on Buttons stopped after 2 of its 3 updates (progress.csv only), random finished, no
+  // summary.json; without --in-progress the folder is refused
+  fs::copy(out + "/pipeline.json", partial + "/pipeline.json");
+  for (const std::string run : {"buttons/ir2l/seed1", "buttons/random/seed1"}) {
+    fs::create_directories(partial + "/" + run);
+    fs::copy(out + "/" + run, partial + "/" + run, fs::copy_options::recursive);
+  }
+  const std::string stopped = partial + "/buttons/ir2l/seed1";
+  fs::remove(stopped + "/metrics.h5");
+  fs::remove(stopped + "/final_eval.json");
+  {
+    std::istringstream rows(slurp(stopped + "/progress.csv"));
+    std::ofstream cut(stopped + "/progress.csv");
+    std::string row;
+    for (int i = 0; i < 3 && std::getline(rows, row); ++i) cut << row << "\n";  // header + 2 updates
+  }
+  const std::string py = std::string("/usr/bin/python3 ") + IR2L_SOURCE_DIR + "/analysis/";
+  const std::string training = py + "plot_training.py " + partial + " --target buttons --in-progress --out " +
+                               path("training.png") + " >" + path("training.txt") + " 2>&1 && /usr/bin/python3 " +
+                               IR2L_APPS_TEST_DIR + "/check_png.py " + path("training.png") + " >>" +
+                               path("training.txt") + " 2>&1";
+  EXPECT_EQ(std::system(training.c_str()), 0) << slurp(path("training.txt"));
+  std::ofstream(path("notes.py")) << "import sys\nsys.path.insert(0, '" << IR2L_SOURCE_DIR << "/analysis')\n"
+                                  << R"(import plot_training as p, run_data as r
+d = r.Pipeline(sys.argv[1], in_progress=True)
+print(d.targets, d.methods["buttons"], d.seeds, repr(p.progress_note(d, "buttons", "ir2l", 2)),
+      repr(p.progress_note(d, "buttons", "random", 3))))";
+  const std::string notes = "/usr/bin/python3 " + path("notes.py") + " " + partial + " >" + path("notes.txt") + " 2>&1";
+  EXPECT_EQ(std::system(notes.c_str()), 0) << slurp(path("notes.txt"));
+  EXPECT_EQ(slurp(path("notes.txt")), "['buttons'] ['ir2l', 'random'] [1] ', 2 of 3 updates' ''\n");
+  const std::string refused = py + "plot_training.py " + partial + " --target buttons --out " + path("no.png") + " >" +
+                              path("no.txt") + " 2>&1";
+  EXPECT_EQ(WEXITSTATUS(std::system(refused.c_str())), 2);
+  EXPECT_NE(slurp(path("no.txt")).find("summary.json: no such file"), std::string::npos) << slurp(path("no.txt"));
+  EXPECT_FALSE(fs::exists(path("no.png")));
 
   // resumed without a plotting Python: every run reused, a note instead of plots, still success
   fs::remove_all(out + "/plots");
