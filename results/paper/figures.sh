@@ -3,11 +3,13 @@
 #
 #   results/paper/figures.sh IR2L [OUT]   # e.g. build/rel/apps/ir2l; OUT defaults to results/paper
 #
-# Always: OUT/stages.png (the stages' learning curves). Once Phase 2 is finished: the paper's Figure 3
-# in figures, OUT/phase2_effect.json and .txt (analysis/instinct_effect.py: Phase 1's best policy
-# alone against the same policy with the instinct, 100 deterministic Task-Goal episodes of layout
-# seed 4242, exact Wilcoxon signed-rank tests), and drawn, OUT/goal_policy_alone.png and
-# OUT/goal_with_instinct.png (world 50 of the same layouts, fixed beforehand, not picked). Once a
+# Always: OUT/stages.png (the stages' learning curves) and OUT/progress.txt and .json (every run's
+# updates, time per update and figures in windows of updates: analysis/progress_summary.py). Once
+# Phase 2 is finished: the paper's Figure 3 in figures, OUT/phase2_effect.json and .txt
+# (analysis/instinct_effect.py: Phase 1's best policy alone against the same policy with the
+# instinct, 100 deterministic Task-Goal episodes of layout seed 4242, exact Wilcoxon signed-rank
+# tests), and drawn, OUT/goal_policy_alone.png and OUT/goal_with_instinct.png (world 50 of the same
+# layouts, fixed beforehand, not picked). Once a
 # transfer run has started: OUT/<target>_training.png, its training curves as far as they go
 # (analysis/plot_training.py --in-progress). Files it writes are replaced; nothing else is touched.
 # RUN (default results/paper/run) points it elsewhere. (The finished transfer runs' statistics:
@@ -28,6 +30,8 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
 $py analysis/plot_stages.py "$run" --out "$out/stages.png"
+$py analysis/progress_summary.py "$run" > "$tmp/progress.txt" && mv "$tmp/progress.txt" "$out/"
+$py analysis/progress_summary.py "$run" --json "$(realpath --relative-to=. "$out")/progress.json" --overwrite > /dev/null
 
 if [ -f "$run/phase2/final_eval.json" ]; then
   $py analysis/instinct_effect.py --ir2l "$ir2l" --checkpoint "$run/phase2/checkpoint.bin" \
