@@ -17,6 +17,8 @@ import tempfile
 
 import numpy as np
 
+from checks import Checks
+
 
 def brute_force(d, ranks):
     """W+ and the two-sided p over all 2^n sign patterns of the non-zero |d| (mid-ranks)."""
@@ -35,11 +37,7 @@ def main():
     from instinct_effect import wilcoxon_signed_rank
     from pool_instincts import ranks
 
-    failures = []
-
-    def check(ok, what):
-        if not ok:
-            failures.append(what)
+    check = Checks("instinct_effect_check")
 
     rng = np.random.default_rng(7)
     cases = [
@@ -106,9 +104,7 @@ def main():
                 r = subprocess.run(base + ["--checkpoint", best + ".none"], capture_output=True, text=True)
                 check(r.returncode == 2 and "missing" in r.stderr, f"missing checkpoint: {r.returncode} {r.stderr}")
 
-    for f in failures:
-        print("FAIL:", f)
-    sys.exit(1 if failures else 0)
+    sys.exit(check.report())
 
 
 if __name__ == "__main__":

@@ -5,13 +5,15 @@
 
 The Monte Carlo p-value must agree with the exact one (every relabelling within every stratum
 enumerated) to within its sampling error, be the same on every call (fixed generator seed), and
-detect a planted shift. Exit 0 when every check holds; prints the first failure and exits 1.
+detect a planted shift. Exit 0 when every check holds; prints the failures and exits 1.
 """
 
 import itertools
 import sys
 
 import numpy as np
+
+from checks import Checks
 
 
 def exact_p(strata_a, strata_b, ranks):
@@ -34,11 +36,7 @@ def main():
     sys.path.insert(0, sys.argv[1])
     from pool_instincts import ranks, stratified_permutation
 
-    failures = []
-
-    def check(ok, what):
-        if not ok:
-            failures.append(what)
+    check = Checks("pool_instincts_check")
 
     rng = np.random.default_rng(7)
     for case in range(4):
@@ -59,11 +57,7 @@ def main():
     same = stratified_permutation(shifted_b, shifted_b, 2000)
     check(same == 1.0, f"identical strata give p = {same}, expected 1")
     check(list(ranks([3.0, 1.0, 3.0, 2.0])) == [3.5, 1.0, 3.5, 2.0], "mid-ranks")
-    if failures:
-        print("pool_instincts_check: " + failures[0])
-        return 1
-    print("pool_instincts_check: all checks hold")
-    return 0
+    return check.report()
 
 
 if __name__ == "__main__":

@@ -14,6 +14,8 @@ import os
 import sys
 import tempfile
 
+from checks import Checks
+
 COLUMNS = (
     "Train/Epoch,Metrics/EpRet,Metrics/EpCost,Metrics/EvalRet,Metrics/TrainCollisions,Metrics/CumCollisions,"
     "Metrics/Modulation,Time/Rollout,Time/Update,Time/Eval,Time/Total"
@@ -38,11 +40,7 @@ def main():
     sys.path.insert(0, sys.argv[1])
     import progress_summary as ps
 
-    failures = []
-
-    def check(ok, what):
-        if not ok:
-            failures.append(what)
+    check = Checks("progress_summary_check")
 
     def run(*argv):
         out, err = io.StringIO(), io.StringIO()
@@ -106,10 +104,7 @@ def main():
             last = s["windows"][-1]["cumulative training collisions"]
             check(last == fe["training_collisions"], f"{name}: {last} != {fe['training_collisions']} collisions")
 
-    for f in failures:
-        print("FAIL", f)
-    print(f"progress_summary_check: {'all checks hold' if not failures else f'{len(failures)} failed'}")
-    return 1 if failures else 0
+    return check.report()
 
 
 if __name__ == "__main__":
