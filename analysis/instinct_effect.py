@@ -26,7 +26,7 @@ import sys
 import numpy as np
 
 from pool_instincts import ranks
-from run_data import DataError, run_eval, write_json
+from run_data import DataError, command_of, run_eval, write_json
 
 FIGURES = (("return", "returns"), ("hazard_steps", "costs"), ("goals", "goals"))
 
@@ -117,7 +117,7 @@ def main():
                 raise DataError(f"{a.checkpoint}: holds no instinct ({arms[inp]['agent']})")
         version = subprocess.run([a.ir2l, "--version"], capture_output=True, text=True).stdout.strip()
         out = {
-            "command": " ".join(["instinct_effect.py"] + sys.argv[1:]),
+            "command": command_of(__file__),
             "ir2l": version,  # "ir2l VERSION GIT_REVISION"
             "checkpoint": a.checkpoint,
             "alone": a.alone or a.checkpoint,

@@ -21,7 +21,7 @@ import tomllib
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from run_data import DataError, load_progress, write_json  # noqa: E402
+from run_data import DataError, command_of, load_progress, write_json  # noqa: E402
 
 # (column, label): medians per window
 FIGURES = (
@@ -177,7 +177,7 @@ def main(argv=None):
         runs = [summarize(d, windows, a.block) for d in run_dirs(a.dir)]
         print("\n\n".join(table(s, a.dir) for s in runs))
         if a.json:
-            write_json(a.json, {"command": " ".join(["analysis/progress_summary.py"] + sys.argv[1:]), "runs": runs})
+            write_json(a.json, {"command": command_of(__file__, argv), "runs": runs})
             print(f"wrote {a.json}")
     except DataError as e:
         print(f"progress_summary.py: {e}", file=sys.stderr)

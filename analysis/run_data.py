@@ -6,6 +6,7 @@
     Pipeline(dir)             a finished pipeline folder: targets, methods, seeds and run folders
     Pipeline(dir, in_progress=True)  the same of a folder still running: its started runs only
     write_json(path, obj)     a JSON file written whole or not at all (the analysis scripts' outputs)
+    command_of(script, argv)  the command line an output file records ("analysis/NAME.py ARGS")
     run_eval(ir2l, ck, ...)   `ir2l eval --json` of a checkpoint as a dict
 
 Needs only numpy and h5py (Debian: python3-numpy, python3-h5py).
@@ -34,6 +35,12 @@ def write_json(path, obj, indent=2):
         json.dump(obj, f, indent=indent)
         f.write("\n")
     os.replace(tmp, path)
+
+
+def command_of(script, argv=None):
+    """'analysis/NAME.py ARGS' of the script file `script` (__file__) run with argv (None: sys.argv's)."""
+    args = sys.argv[1:] if argv is None else list(argv)
+    return " ".join(["analysis/" + os.path.basename(script)] + args)
 
 
 def run_eval(ir2l, checkpoint, episodes, seed, extra=()):

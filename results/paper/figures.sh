@@ -3,15 +3,16 @@
 #
 #   results/paper/figures.sh IR2L [OUT]   # e.g. build/rel/apps/ir2l; OUT defaults to results/paper
 #
-# Always: OUT/stages.png (the stages' learning curves) and OUT/progress.txt and .json (every run's
-# updates, time per update and figures in windows of updates: analysis/progress_summary.py). Once
+# Always: OUT/stages.png (the stages' learning curves), OUT/progress.txt and .json (every run's
+# updates, time per update and figures in windows of updates: analysis/progress_summary.py) and
+# OUT/cost.txt and .json (what is left and its hours at the measured speed: pipeline_cost.py). Once
 # Phase 2 is finished: the paper's Figure 3 in figures, OUT/phase2_effect.json and .txt
 # (analysis/instinct_effect.py: Phase 1's best policy alone against the same policy with the
 # instinct, 100 deterministic Task-Goal episodes of layout seed 4242, exact Wilcoxon signed-rank
 # tests), and drawn, OUT/goal_policy_alone.png and OUT/goal_with_instinct.png (world 50 of the same
-# layouts, fixed beforehand, not picked). Once a
-# transfer run has started: OUT/<target>_training.png, its training curves as far as they go
-# (analysis/plot_training.py --in-progress). Files it writes are replaced; nothing else is touched.
+# layouts, fixed beforehand, not picked). Once a transfer run has started: OUT/<target>_training.png,
+# its training curves as far as they go (analysis/plot_training.py --in-progress). Files it writes
+# are replaced; nothing else is touched.
 # RUN (default results/paper/run) points it elsewhere. (The finished transfer runs' statistics:
 # analysis/compare_methods.py on a copy of the folder.)
 set -euo pipefail
@@ -30,13 +31,17 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
 $py analysis/plot_stages.py "$run" --out "$out/stages.png"
+rel=$(realpath --relative-to=. "$out")  # the output files' recorded commands name it so too
 $py analysis/progress_summary.py "$run" > "$tmp/progress.txt" && mv "$tmp/progress.txt" "$out/"
-$py analysis/progress_summary.py "$run" --json "$(realpath --relative-to=. "$out")/progress.json" --overwrite > /dev/null
+$py analysis/progress_summary.py "$run" --json "$rel/progress.json" --overwrite > /dev/null
+$py analysis/pipeline_cost.py "$run" > "$tmp/cost.txt" && mv "$tmp/cost.txt" "$out/"
+$py analysis/pipeline_cost.py "$run" --json "$rel/cost.json" --overwrite > /dev/null
 
 if [ -f "$run/phase2/final_eval.json" ]; then
   $py analysis/instinct_effect.py --ir2l "$ir2l" --checkpoint "$run/phase2/checkpoint.bin" \
-    --alone "$run/phase1/best.bin" --episodes 100 --seed 4242 --json "$tmp/phase2_effect.json" > "$tmp/phase2_effect.txt"
-  mv "$tmp/phase2_effect.json" "$tmp/phase2_effect.txt" "$out/"
+    --alone "$run/phase1/best.bin" --episodes 100 --seed 4242 --json "$rel/phase2_effect.json" --overwrite \
+    > "$tmp/phase2_effect.txt"
+  mv "$tmp/phase2_effect.txt" "$out/"
   for who in alone with; do
     ck="$run/phase1/best.bin" && [ $who = with ] && ck="$run/phase2/checkpoint.bin"
     "$ir2l" rollout --task goal --checkpoint "$ck" --worlds 100 --episodes 1 --seed 4242 \

@@ -262,12 +262,14 @@ TEST_F(PipelineCli, StagesMissingStageFailedRunEvalAndConfigs) {
                   std::string(IR2L_SOURCE_DIR) + "/analysis " + IR2L_BINARY + " " + path("p"));
     EXPECT_EQ(r.code, 0) << r.out << r.err;
   }
-  // analysis/progress_summary.py: medians known by hand, then every run of this folder against its
-  // final_eval.json
+  // analysis/progress_summary.py and pipeline_cost.py: figures known by hand, then this finished
+  // folder (every run against its final_eval.json; nothing left to run)
   if (std::system("/usr/bin/python3 -c 'import numpy' 2>/dev/null") == 0) {
-    r = run_shell("/usr/bin/python3 " + std::string(IR2L_APPS_TEST_DIR) + "/progress_summary_check.py " +
-                  std::string(IR2L_SOURCE_DIR) + "/analysis " + path("p"));
-    EXPECT_EQ(r.code, 0) << r.out << r.err;
+    for (const char* check : {"progress_summary_check.py", "pipeline_cost_check.py"}) {
+      r = run_shell("/usr/bin/python3 " + std::string(IR2L_APPS_TEST_DIR) + "/" + check + " " +
+                    std::string(IR2L_SOURCE_DIR) + "/analysis " + path("p"));
+      EXPECT_EQ(r.code, 0) << check << "\n" << r.out << r.err;
+    }
   }
   // the shipped training configs run; an experiment preset is not one
   r = run("train --config " + std::string(IR2L_SOURCE_DIR) +

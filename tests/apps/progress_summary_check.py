@@ -78,7 +78,7 @@ def main():
         check("| 1–5 | 9 | – |" in text, f"the random run's row: {text}")
         with open(out) as f:
             j = json.load(f)
-        check(len(j["runs"]) == 2 and j["command"].startswith("analysis/progress_summary.py"), f"json {j.keys()}")
+        check(len(j["runs"]) == 2 and j["command"] == f"analysis/progress_summary.py {tmp}/p --windows 1-5 --json {out}", f"json {j.keys()}")
         for argv, says in (
             ([os.path.join(tmp, "p"), "--json", out], "exists (pass --overwrite"),
             ([os.path.join(tmp, "p"), "--windows", "5-1"], "'5-1' is not a range"),
