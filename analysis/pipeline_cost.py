@@ -12,31 +12,15 @@ left in all, for the stages, and per seed. Bad input is one line on stderr and e
 """
 
 import argparse
-import json
 import os
 import sys
 
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from run_data import DataError, command_of, load_progress, write_json  # noqa: E402
+from run_data import DataError, command_of, load_progress, read_plan, run_started, write_json  # noqa: E402
 
 STAGES = ("phase1", "phase2", "pretrain")
-
-
-def read_plan(root):
-    path = os.path.join(root, "pipeline.json")
-    if not os.path.exists(path):
-        raise DataError(f"{path}: no such file (not a pipeline folder)")
-    try:
-        with open(path) as f:
-            doc = json.load(f)
-        plan = {}
-        for name, c in doc["runs"].items():
-            plan[name] = {"updates": int(float(c["updates"])), "samples": int(c["worlds"]) * int(c["steps_per_update"])}
-        return doc.get("preset", ""), plan
-    except (ValueError, KeyError, TypeError) as e:
-        raise DataError(f"{path}: not a pipeline plan ({e})") from None
 
 
 def kind_of(name):
@@ -53,7 +37,7 @@ def seed_of(name):
 def state_of(root, name):
     """('finished' | 'part-way' | 'not started', updates done, seconds of each recorded update)."""
     d = os.path.join(root, name)
-    if not any(os.path.exists(os.path.join(d, f)) for f in ("metrics.h5", "progress.csv")):
+    if not run_started(d):
         return "not started", 0, np.zeros(0)
     seconds = load_progress(d)["Time/Total"]
     finished = os.path.exists(os.path.join(d, "final_eval.json"))
@@ -61,8 +45,12 @@ def state_of(root, name):
 
 
 def cost(root):
-    preset, plan = read_plan(root)
-    runs = {name: dict(spec, kind=kind_of(name), seed=seed_of(name)) for name, spec in plan.items()}
+    doc = read_plan(root)
+    preset = doc.get("preset", "")
+    runs = {
+        name: {"updates": c["updates"], "samples": c["samples"], "kind": kind_of(name), "seed": seed_of(name)}
+        for name, c in doc["runs"].items()
+    }
     measured = {}  # kind -> every recorded update's seconds
     by_samples = {}  # samples per update -> every recorded update's seconds
     for name, r in runs.items():
@@ -86,7 +74,8 @@ def cost(root):
             k["measured"] = f"not yet: as the {len(pool)} updates of other {k['samples_per_update']:,}-sample runs"
         else:
             k["seconds_per_update"], k["measured"] = None, "not yet, nor any run of its size"
-        k["hours_left"] = None if k["seconds_per_update"] is None else k["updates_left"] * k["seconds_per_update"] / 3600
+        s = k["seconds_per_update"]
+        k["hours_left"] = None if s is None else k["updates_left"] * s / 3600
     for r in runs.values():
         s = kinds[r["kind"]]["seconds_per_update"]
         r["hours_left"] = None if s is None else (r["updates"] - r["done"]) * s / 3600

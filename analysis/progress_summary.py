@@ -9,7 +9,8 @@ that started it (run.json), the training time (Σ Time/Total), the time per upda
 quartiles of Time/Total, Time/Rollout, Time/Update, Time/Eval), and per window of updates the
 medians of the training collisions per update, the mean modulation m (where an instinct acts), the
 training-episode return and hazard steps, the evaluation return, with the cumulative training
-collisions at the window's end. Default windows: 1-10, then blocks of --block (50) updates. Bad input is one line on stderr and exit code 2.
+collisions at the window's end. Default windows: 1-10, then blocks of --block (50) updates. Bad
+input is one line on stderr and exit code 2.
 """
 
 import argparse
@@ -155,7 +156,9 @@ def table(s, root):
     for w in s["windows"]:
         cells = [cell(w[label]) for _, label in FIGURES]
         lines.append(
-            f"  | {w['first']}–{w['last']} | " + " | ".join(cells) + f" | {w['cumulative training collisions']:,.0f} |"
+            f"  | {w['first']}–{w['last']} | "
+            + " | ".join(cells)
+            + f" | {w['cumulative training collisions']:,.0f} |"
         )
     return "\n".join(lines)
 

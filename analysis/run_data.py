@@ -5,6 +5,7 @@
     load_final_eval(run_dir)  final_eval.json as a dict
     Pipeline(dir)             a finished pipeline folder: targets, methods, seeds and run folders
     Pipeline(dir, in_progress=True)  the same of a folder still running: its started runs only
+    read_plan(dir)            its pipeline.json: every run of the experiment, resolved
     write_json(path, obj)     a JSON file written whole or not at all (the analysis scripts' outputs)
     command_of(script, argv)  the command line an output file records ("analysis/NAME.py ARGS")
     run_eval(ir2l, ck, ...)   `ir2l eval --json` of a checkpoint as a dict
@@ -113,6 +114,30 @@ def load_final_eval(run_dir):
         return json.load(f)
 
 
+def run_started(run_dir):
+    """Whether a run folder has recorded an update (metrics.h5 or progress.csv)."""
+    return any(os.path.exists(os.path.join(run_dir, f)) for f in ("metrics.h5", "progress.csv"))
+
+
+def read_plan(root):
+    """A pipeline folder's pipeline.json: {"preset", "pipeline": {"targets", "seeds", ...}, "runs":
+    {name: resolved config}}, with every run's "updates" and "samples" (per update) as integers."""
+    path = os.path.join(root, "pipeline.json")
+    if not os.path.exists(path):
+        raise DataError(f"{path}: no such file (not a pipeline folder)")
+    try:
+        with open(path) as f:
+            doc = json.load(f)
+        spec = doc["pipeline"]
+        spec["targets"], spec["seeds"] = list(spec["targets"]), list(spec["seeds"])
+        for c in doc["runs"].values():
+            c["updates"] = int(float(c["updates"]))
+            c["samples"] = int(c["worlds"]) * int(c["steps_per_update"])
+        return doc
+    except (ValueError, KeyError, TypeError, AttributeError) as e:
+        raise DataError(f"{path}: not a pipeline plan ({e})") from None
+
+
 class Pipeline:
     """A pipeline output folder (ir2l pipeline --out DIR): summary.json and the run folders. With
     in_progress, a folder that is still running or was stopped (no summary.json needed): its plan
@@ -138,18 +163,10 @@ class Pipeline:
         self.methods = {t: [m for m in METHODS if m in results[t]] for t in self.targets}
 
     def _read_plan(self):
-        path = os.path.join(self.root, "pipeline.json")
-        if not os.path.exists(path):
-            raise DataError(f"{path}: no such file (not a pipeline folder)")
-        with open(path) as f:
-            try:
-                doc = json.load(f)
-                spec, self.plan = doc["pipeline"], doc["runs"]
-                targets, seeds = list(spec["targets"]), list(spec["seeds"])
-            except (ValueError, KeyError, TypeError) as e:
-                raise DataError(f"{path}: not a pipeline plan ({e})") from None
-        self.summary = None
-        started = {name for name in self.plan if self._started(os.path.join(self.root, name))}
+        doc = read_plan(self.root)
+        self.summary, self.plan = None, doc["runs"]
+        targets, seeds = doc["pipeline"]["targets"], doc["pipeline"]["seeds"]
+        started = {name for name in self.plan if run_started(os.path.join(self.root, name))}
         name = "{}/{}/seed{}".format
         self.seeds = [s for s in seeds if any(name(t, m, s) in started for t in targets for m in METHODS)]
         self.targets = [t for t in targets if any(name(t, m, s) in started for m in METHODS for s in seeds)]
@@ -157,19 +174,15 @@ class Pipeline:
             t: [m for m in METHODS if any(name(t, m, s) in started for s in self.seeds)] for t in self.targets
         }
 
-    @staticmethod
-    def _started(run_dir):
-        return any(os.path.exists(os.path.join(run_dir, f)) for f in ("metrics.h5", "progress.csv"))
-
     def run_dir(self, target, method, seed):
         return os.path.join(self.root, target, method, f"seed{seed}")
 
     def runs(self, target, method):
         """(seed, run folder) of every seed of a method on a target (in progress: the started ones)."""
         runs = [(s, self.run_dir(target, method, s)) for s in self.seeds]
-        return [(s, d) for s, d in runs if not self.in_progress or self._started(d)]
+        return [(s, d) for s, d in runs if not self.in_progress or run_started(d)]
 
     def planned_updates(self, target, method, seed):
         """The updates a run is to have (pipeline.json), None where the folder has no plan."""
-        run = self.plan.get(f"{target}/{method}/seed{seed}", {})
-        return int(float(run["updates"])) if "updates" in run else None
+        run = self.plan.get(f"{target}/{method}/seed{seed}")
+        return run["updates"] if run else None

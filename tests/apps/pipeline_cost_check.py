@@ -22,7 +22,7 @@ def made_up(root, plan, seconds, finished):
     os.makedirs(root)
     runs = {n: {"updates": str(u), "worlds": str(w), "steps_per_update": str(s)} for n, (u, w, s) in plan.items()}
     with open(os.path.join(root, "pipeline.json"), "w") as f:
-        json.dump({"preset": "made-up.toml", "runs": runs}, f)
+        json.dump({"preset": "made-up.toml", "pipeline": {"targets": ["buttons"], "seeds": [1, 2]}, "runs": runs}, f)
     for name, values in seconds.items():
         d = os.path.join(root, name)
         os.makedirs(d)
@@ -67,8 +67,8 @@ def main():
         per_seed = c["hours_left_per_seed"]
         check(abs(per_seed[1] - (36 + 90) / 3600) < 1e-12 and abs(per_seed[2] - (108 + 90) / 3600) < 1e-12,
               f"per seed {per_seed}")
-        check(pc.seed_groups({1: 1.0, 2: 2.0, 3: 2.0, 5: 2.0}) == ["seed 1 1.0 h", "seeds 2-3 2.0 h each", "seed 5 2.0 h"],
-              "seed groups")
+        groups = pc.seed_groups({1: 1.0, 2: 2.0, 3: 2.0, 5: 2.0})
+        check(groups == ["seed 1 1.0 h", "seeds 2-3 2.0 h each", "seed 5 2.0 h"], f"seed groups {groups}")
 
         out = os.path.join(tmp, "c.json")
         code, text, err = run(p, "--json", out)

@@ -78,7 +78,8 @@ def main():
         check("| 1–5 | 9 | – |" in text, f"the random run's row: {text}")
         with open(out) as f:
             j = json.load(f)
-        check(len(j["runs"]) == 2 and j["command"] == f"analysis/progress_summary.py {tmp}/p --windows 1-5 --json {out}", f"json {j.keys()}")
+        command = f"analysis/progress_summary.py {tmp}/p --windows 1-5 --json {out}"
+        check(len(j["runs"]) == 2 and j["command"] == command, f"json {j['command']}")
         for argv, says in (
             ([os.path.join(tmp, "p"), "--json", out], "exists (pass --overwrite"),
             ([os.path.join(tmp, "p"), "--windows", "5-1"], "'5-1' is not a range"),
