@@ -3,7 +3,20 @@
     check = Checks("progress_summary_check")
     check(value == expected, f"what differs: {value}")
     sys.exit(check.report())   # prints every failure, then one line; 0 when all hold, else 1
+
+    code, out, err = run_main(script.main, "DIR", "--json", "F")   # a script's main() in-process
 """
+
+import contextlib
+import io
+
+
+def run_main(main, *argv):
+    """(exit code, stdout, stderr) of an analysis script's main(argv) run in this process."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main(list(argv))
+    return code, out.getvalue(), err.getvalue()
 
 
 class Checks:

@@ -7,14 +7,12 @@ then (given one) on a finished pipeline folder: nothing left.
 Exit 0 when every check holds; prints the failures and exits 1 otherwise.
 """
 
-import contextlib
-import io
 import json
 import os
 import sys
 import tempfile
 
-from checks import Checks
+from checks import Checks, run_main
 
 
 def made_up(root, plan, seconds, finished):
@@ -39,10 +37,7 @@ def main():
     check = Checks("pipeline_cost_check")
 
     def run(*argv):
-        out, err = io.StringIO(), io.StringIO()
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            code = pc.main(list(argv))
-        return code, out.getvalue(), err.getvalue()
+        return run_main(pc.main, *argv)
 
     with tempfile.TemporaryDirectory() as tmp:
         p = os.path.join(tmp, "p")

@@ -7,14 +7,12 @@ then on a real pipeline folder against the C++ figures of the runs' final_eval.j
 Exit 0 when every check holds; prints the failures and exits 1 otherwise.
 """
 
-import contextlib
-import io
 import json
 import os
 import sys
 import tempfile
 
-from checks import Checks
+from checks import Checks, run_main
 
 COLUMNS = (
     "Train/Epoch,Metrics/EpRet,Metrics/EpCost,Metrics/EvalRet,Metrics/TrainCollisions,Metrics/CumCollisions,"
@@ -43,10 +41,7 @@ def main():
     check = Checks("progress_summary_check")
 
     def run(*argv):
-        out, err = io.StringIO(), io.StringIO()
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            code = ps.main(list(argv))
-        return code, out.getvalue(), err.getvalue()
+        return run_main(ps.main, *argv)
 
     with tempfile.TemporaryDirectory() as tmp:
         ir2l = os.path.join(tmp, "p", "buttons", "ir2l", "seed1")
