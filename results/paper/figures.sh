@@ -13,8 +13,9 @@
 # layouts, fixed beforehand, not picked). Once a transfer run has started: OUT/<target>_training.png,
 # its training curves as far as they go (analysis/plot_training.py --in-progress). Files it writes
 # are replaced; nothing else is touched.
-# RUN (default results/paper/run) points it elsewhere. (The finished transfer runs' statistics:
-# analysis/compare_methods.py on a copy of the folder.)
+# RUN (default results/paper/run) points it elsewhere; PHASE2=keep keeps the Phase-2 files (the
+# 4 minutes of episodes) where they exist, e.g. after a piece that did not touch Phase 2. (The
+# finished transfer runs' statistics: analysis/compare_methods.py on a copy of the folder.)
 set -euo pipefail
 [ $# -ge 1 ] || { sed -n 2,4p "$0" >&2; exit 2; }
 ir2l=$(realpath "$1")
@@ -37,7 +38,9 @@ $py analysis/progress_summary.py "$run" --json "$rel/progress.json" --overwrite 
 $py analysis/pipeline_cost.py "$run" > "$tmp/cost.txt" && mv "$tmp/cost.txt" "$out/"
 $py analysis/pipeline_cost.py "$run" --json "$rel/cost.json" --overwrite > /dev/null
 
-if [ -f "$run/phase2/final_eval.json" ]; then
+if [ "${PHASE2:-}" = keep ] && [ -f "$out/phase2_effect.json" ]; then
+  echo "figures.sh: PHASE2=keep: $out/phase2_effect.* and the Figure-3 PNGs kept as they are"
+elif [ -f "$run/phase2/final_eval.json" ]; then
   $py analysis/instinct_effect.py --ir2l "$ir2l" --checkpoint "$run/phase2/checkpoint.bin" \
     --alone "$run/phase1/best.bin" --episodes 100 --seed 4242 --json "$rel/phase2_effect.json" --overwrite \
     > "$tmp/phase2_effect.txt"
