@@ -59,12 +59,12 @@ def cost(root):
             measured.setdefault(r["kind"], []).extend(seconds)
             by_samples.setdefault(r["samples"], []).extend(seconds)
     kinds = {}
-    for name, r in runs.items():
-        k = kinds.setdefault(r["kind"], {"runs": 0, "finished": 0, "part-way": 0, "not started": 0})
+    for r in runs.values():
+        empty = {"runs": 0, "finished": 0, "part-way": 0, "not started": 0, "updates_left": 0}
+        k = kinds.setdefault(r["kind"], dict(empty, samples_per_update=r["samples"]))
         k["runs"] += 1
         k[r["state"]] += 1
-        k["samples_per_update"] = r["samples"]
-        k["updates_left"] = k.get("updates_left", 0) + r["updates"] - r["done"]
+        k["updates_left"] += r["updates"] - r["done"]
     for kind, k in kinds.items():
         if kind in measured:
             k["seconds_per_update"], k["measured"] = float(np.median(measured[kind])), f"{len(measured[kind])} updates"
@@ -153,7 +153,7 @@ def main(argv=None):
         print(table(c, a.dir))
         if a.json:
             write_json(a.json, dict(command=command_of(__file__, argv), **c))
-            print(f"wrote {a.json}")
+            print(f"wrote {a.json}", file=sys.stderr)  # stdout: the table alone
     except DataError as e:
         print(f"pipeline_cost.py: {e}", file=sys.stderr)
         return 2

@@ -22,7 +22,7 @@ import tomllib
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from run_data import DataError, command_of, load_progress, write_json  # noqa: E402
+from run_data import DataError, command_of, load_progress, run_started, write_json  # noqa: E402
 
 # (column, label): medians per window
 FIGURES = (
@@ -123,12 +123,12 @@ def run_dirs(root):
     """The run folders in a folder: itself if it is one, else those under it (sorted)."""
     if not os.path.isdir(root):
         raise DataError(f"{root}: no such folder")
-    if any(os.path.exists(os.path.join(root, f)) for f in ("progress.csv", "metrics.h5")):
+    if run_started(root):
         return [root]
     found = []
-    for here, dirs, files in os.walk(root):
+    for here, dirs, _ in os.walk(root):
         dirs.sort()
-        if "progress.csv" in files or "metrics.h5" in files:
+        if run_started(here):
             found.append(here)
             dirs.clear()
     if not found:
@@ -181,7 +181,7 @@ def main(argv=None):
         print("\n\n".join(table(s, a.dir) for s in runs))
         if a.json:
             write_json(a.json, {"command": command_of(__file__, argv), "runs": runs})
-            print(f"wrote {a.json}")
+            print(f"wrote {a.json}", file=sys.stderr)  # stdout: the table alone
     except DataError as e:
         print(f"progress_summary.py: {e}", file=sys.stderr)
         return 2

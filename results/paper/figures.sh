@@ -33,10 +33,9 @@ trap 'rm -rf "$tmp"' EXIT
 
 $py analysis/plot_stages.py "$run" --out "$out/stages.png"
 rel=$(realpath --relative-to=. "$out")  # the output files' recorded commands name it so too
-$py analysis/progress_summary.py "$run" > "$tmp/progress.txt" && mv "$tmp/progress.txt" "$out/"
-$py analysis/progress_summary.py "$run" --json "$rel/progress.json" --overwrite > /dev/null
-$py analysis/pipeline_cost.py "$run" > "$tmp/cost.txt" && mv "$tmp/cost.txt" "$out/"
-$py analysis/pipeline_cost.py "$run" --json "$rel/cost.json" --overwrite > /dev/null
+$py analysis/progress_summary.py "$run" --json "$rel/progress.json" --overwrite > "$tmp/progress.txt"
+$py analysis/pipeline_cost.py "$run" --json "$rel/cost.json" --overwrite > "$tmp/cost.txt"
+mv "$tmp/progress.txt" "$tmp/cost.txt" "$out/"
 
 if [ "${PHASE2:-}" = keep ] && [ -f "$out/phase2_effect.json" ]; then
   echo "figures.sh: PHASE2=keep: $out/phase2_effect.* and the Figure-3 PNGs kept as they are"
