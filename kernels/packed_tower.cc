@@ -7,6 +7,7 @@
 #include "kernels/check.h"
 #include "kernels/gemm.h"
 #include "kernels/tower.h"
+#include "kernels/tower_tiles.h"
 
 namespace ir2l::kernels {
 namespace {
@@ -60,29 +61,10 @@ void sample_major_columns(const PackedTower::Layer& lay, bool first, const float
 
 // N > kTowerTile: tiles of kTowerTile samples through every layer (tower_infer's schedule)
 void infer_tiled(const PackedTower& t, const float* X, int ldx, int N, float* Y, int ldy, int threads) {
-  const int tiles = (N + kTowerTile - 1) / kTowerTile;
-  const int L = t.num_layers();
-#pragma omp parallel if (tiles > 1 && threads > 1) num_threads(threads)
-  {
-    thread_local AlignedVector<float> buf[2];
-    const std::size_t need = static_cast<std::size_t>(t.max_width()) * kTowerTile;
-    for (auto& b : buf)
-      if (b.size() < need) b.resize(need);
-#pragma omp for schedule(dynamic, 1)
-    for (int i = 0; i < tiles; ++i) {
-      const int n0 = i * kTowerTile;
-      const int n = std::min(kTowerTile, N - n0);
-      const float* in = X + n0;
-      int ldin = ldx;
-      for (int l = 0; l < L; ++l) {
-        float* out = l + 1 == L ? Y + n0 : buf[l % 2].data();
-        const int ldout = l + 1 == L ? ldy : kTowerTile;
-        gemm(layer_args(t.layer(l), n, in, ldin, out, ldout), false);
-        in = out;
-        ldin = ldout;
-      }
-    }
-  }
+  infer_in_tiles(N, t.num_layers(), t.max_width(), threads, X, ldx, Y, ldy,
+                 [&](int l, int n, const float* in, int ldin, float* out, int ldout) {
+                   gemm(layer_args(t.layer(l), n, in, ldin, out, ldout), false);
+                 });
 }
 
 // N <= kPackedRowSplitMax: layer by layer, every job's layer split over the threads in units (row

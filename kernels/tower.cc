@@ -7,6 +7,7 @@
 #include "kernels/check.h"
 #include "kernels/dense.h"
 #include "kernels/gemm.h"
+#include "kernels/tower_tiles.h"
 
 namespace ir2l::kernels {
 namespace {
@@ -104,33 +105,16 @@ void tower_infer(const Mlp& net, const float* X, int ldx, int N, float* Y, int l
     pack_a_matrix(g, buf.data(), tiles > 1);
     g.packed_a = buf.data();
   }
-#pragma omp parallel if (tiles > 1)
-  {
-    thread_local AlignedVector<float> buf[2];
-    const std::size_t need = static_cast<std::size_t>(net.max_width()) * kTowerTile;
-    for (auto& b : buf)
-      if (b.size() < need) b.resize(need);
-#pragma omp for schedule(dynamic, 1)
-    for (int t = 0; t < tiles; ++t) {
-      const int n0 = t * kTowerTile;
-      const int n = std::min(kTowerTile, N - n0);
-      const float* in = X + n0;
-      int ldin = ldx;
-      for (int l = 0; l < L; ++l) {
-        float* out = l + 1 == L ? Y + n0 : buf[l % 2].data();
-        const int ldout = l + 1 == L ? ldy : kTowerTile;
-        GemmArgs g = layer_args[static_cast<std::size_t>(l)];
-        g.N = n;
-        g.B = in;
-        g.ldb = ldin;
-        g.C = out;
-        g.ldc = ldout;
-        gemm(g, false);
-        in = out;
-        ldin = ldout;
-      }
-    }
-  }
+  infer_in_tiles(N, L, net.max_width(), omp_get_max_threads(), X, ldx, Y, ldy,
+                 [&](int l, int n, const float* in, int ldin, float* out, int ldout) {
+                   GemmArgs g = layer_args[static_cast<std::size_t>(l)];
+                   g.N = n;
+                   g.B = in;
+                   g.ldb = ldin;
+                   g.C = out;
+                   g.ldc = ldout;
+                   gemm(g, false);
+                 });
 }
 
 void tower_infer_plain(const Mlp& net, const float* X, int ldx, int N, float* Y, int ldy) {
