@@ -1,27 +1,13 @@
 // Dense backward: dZ (fused with db), dW = dZ·Xᵀ, dX = Wᵀ·dZ. Fast and plain twins.
 #include <omp.h>
 
-#include "kernels/check.h"
 #include "kernels/dense.h"
+#include "kernels/dense_check.h"
 #include "kernels/gemm.h"
 #include "kernels/simd.h"
 
 namespace ir2l::kernels {
 namespace {
-
-void check_backward(const char* fn, const float* W, const DenseShape& s, const float* X, int ldx, const float* Y,
-                    int ldy, const float* dY, int lddy, Activation act, const DenseGrads& out) {
-  require_positive(s.in, fn, "shape.in");
-  require_positive(s.out, fn, "shape.out");
-  require_positive(s.batch, fn, "shape.batch");
-  require_matrix(W, s.out, s.in, s.in, fn, "W");
-  require_matrix(X, s.in, s.batch, ldx, fn, "X");
-  if (act == Activation::kTanh) require_matrix(Y, s.out, s.batch, ldy, fn, "Y");
-  require_matrix(dY, s.out, s.batch, lddy, fn, "dY");
-  require_ptr(out.dW, fn, "dW");
-  require_ptr(out.db, fn, "db");
-  if (out.dX != nullptr) require_matrix(out.dX, s.in, s.batch, out.lddx, fn, "dX");
-}
 
 GemmArgs dw_args(const DenseShape& s, const float* X, int ldx, const float* dZ, int lddz, const DenseGrads& out,
                  Precision precision) {
@@ -89,7 +75,7 @@ void dz_and_db_row(const float* y, float* dy, int n, bool tanh_act, float* db, b
 
 void dense_backward(const float* W, const DenseShape& s, const float* X, int ldx, const float* Y, int ldy, float* dY,
                     int lddy, Activation act, const DenseGrads& out, Precision precision) {
-  check_backward("dense_backward", W, s, X, ldx, Y, ldy, dY, lddy, act, out);
+  check_dense_backward("dense_backward", W, s, X, ldx, Y, ldy, dY, lddy, act, out);
   const bool th = act == Activation::kTanh;
 #pragma omp parallel for schedule(static) if (s.out * static_cast <long>(s.batch) > 32768)
   for (int i = 0; i < s.out; ++i)
@@ -101,7 +87,7 @@ void dense_backward(const float* W, const DenseShape& s, const float* X, int ldx
 
 void dense_backward_plain(const float* W, const DenseShape& s, const float* X, int ldx, const float* Y, int ldy,
                           float* dY, int lddy, Activation act, const DenseGrads& out, Precision precision) {
-  check_backward("dense_backward_plain", W, s, X, ldx, Y, ldy, dY, lddy, act, out);
+  check_dense_backward("dense_backward_plain", W, s, X, ldx, Y, ldy, dY, lddy, act, out);
   for (int i = 0; i < s.out; ++i) {
     float sum = 0.0f;
     for (int j = 0; j < s.batch; ++j) {

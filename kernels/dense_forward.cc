@@ -1,6 +1,6 @@
 // Dense forward: fast (fused SIMD GEMM) and plain (Eigen) twins.
-#include "kernels/check.h"
 #include "kernels/dense.h"
+#include "kernels/dense_check.h"
 #include "kernels/gemm.h"
 
 namespace ir2l::kernels {
@@ -8,13 +8,7 @@ namespace {
 
 GemmArgs forward_args(const char* fn, const float* W, const float* b, const DenseShape& s, const float* X, int ldx,
                       float* Y, int ldy, Activation act, Precision precision) {
-  require_positive(s.in, fn, "shape.in");
-  require_positive(s.out, fn, "shape.out");
-  require_positive(s.batch, fn, "shape.batch");
-  require_matrix(W, s.out, s.in, s.in, fn, "W");
-  require_ptr(b, fn, "b");
-  require_matrix(X, s.in, s.batch, ldx, fn, "X");
-  require_matrix(Y, s.out, s.batch, ldy, fn, "Y");
+  check_dense_forward(fn, W, b, s, X, ldx, Y, ldy);
   GemmArgs g;
   g.M = s.out;
   g.N = s.batch;

@@ -7,9 +7,9 @@
 
 #include <string>
 
-#include "kernels/check.h"
 #include "kernels/cuda/kernels.h"
 #include "kernels/cuda/launch.h"
+#include "kernels/dense_check.h"
 
 namespace ir2l::kernels::cuda {
 namespace {
@@ -27,13 +27,7 @@ void sgemm(Blas& blas, const char* fn, cublasOperation_t ta, cublasOperation_t t
 void dense_forward(Blas& blas, const float* W, const float* b, const DenseShape& s, const float* X, int ldx, float* Y,
                    int ldy, Activation act) {
   const char* fn = "cuda::dense_forward";
-  require_positive(s.in, fn, "shape.in");
-  require_positive(s.out, fn, "shape.out");
-  require_positive(s.batch, fn, "shape.batch");
-  require_matrix(W, s.out, s.in, s.in, fn, "W");
-  require_ptr(b, fn, "b");
-  require_matrix(X, s.in, s.batch, ldx, fn, "X");
-  require_matrix(Y, s.out, s.batch, ldy, fn, "Y");
+  check_dense_forward(fn, W, b, s, X, ldx, Y, ldy);
   sgemm(blas, fn, CUBLAS_OP_N, CUBLAS_OP_N, s.batch, s.out, s.in, X, ldx, W, s.in, 0.0f, Y, ldy);
   launch::bias_act(Y, ldy, s.out, s.batch, b, act == Activation::kTanh, blas.stream());
 }
@@ -41,17 +35,8 @@ void dense_forward(Blas& blas, const float* W, const float* b, const DenseShape&
 void dense_backward(Blas& blas, const float* W, const DenseShape& s, const float* X, int ldx, const float* Y, int ldy,
                     float* dY, int lddy, Activation act, const DenseGrads& out) {
   const char* fn = "cuda::dense_backward";
-  require_positive(s.in, fn, "shape.in");
-  require_positive(s.out, fn, "shape.out");
-  require_positive(s.batch, fn, "shape.batch");
-  require_matrix(W, s.out, s.in, s.in, fn, "W");
-  require_matrix(X, s.in, s.batch, ldx, fn, "X");
+  check_dense_backward(fn, W, s, X, ldx, Y, ldy, dY, lddy, act, out);
   const bool th = act == Activation::kTanh;
-  if (th) require_matrix(Y, s.out, s.batch, ldy, fn, "Y");
-  require_matrix(dY, s.out, s.batch, lddy, fn, "dY");
-  require_ptr(out.dW, fn, "dW");
-  require_ptr(out.db, fn, "db");
-  if (out.dX != nullptr) require_matrix(out.dX, s.in, s.batch, out.lddx, fn, "dX");
   launch::dz_db(th ? Y : nullptr, ldy, dY, lddy, s.out, s.batch, th, out.db, out.accumulate, blas.stream());
   sgemm(blas, fn, CUBLAS_OP_T, CUBLAS_OP_N, s.in, s.out, s.batch, X, ldx, dY, lddy, out.accumulate ? 1.0f : 0.0f,
         out.dW, s.in);
