@@ -111,20 +111,7 @@ void check_backward_fd(Activation act, int H, int D, int N) {
     for (std::size_t i = 0; i < y.size(); ++i) s += G[i] * y[i];
     return s;
   };
-  const double h = 1e-6;
-  auto fd = [&](std::vector<double>& v) {
-    std::vector<double> g(v.size());
-    for (std::size_t i = 0; i < v.size(); ++i) {
-      const double o = v[i];
-      v[i] = o + h;
-      const double lp = loss();
-      v[i] = o - h;
-      const double lm = loss();
-      v[i] = o;
-      g[i] = (lp - lm) / (2 * h);
-    }
-    return g;
-  };
+  auto fd = [&](std::vector<double>& v) { return test::central_difference(v, loss); };
   const auto gW = fd(Wd), gb = fd(bd), gX = fd(Xd);
   const double eW = test::max_rel_err(dW.data(), gW.data(), gW.size());
   const double eb = test::max_rel_err(db.data(), gb.data(), gb.size());

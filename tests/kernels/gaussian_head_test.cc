@@ -60,20 +60,7 @@ TEST(GaussianHead, BackwardMatchesFiniteDifferences) {
       }
     return s;
   };
-  const double h = 1e-6;
-  auto fd = [&](std::vector<double>& v) {
-    std::vector<double> g(v.size());
-    for (std::size_t i = 0; i < v.size(); ++i) {
-      const double o = v[i];
-      v[i] = o + h;
-      const double lp = loss();
-      v[i] = o - h;
-      const double lm = loss();
-      v[i] = o;
-      g[i] = (lp - lm) / (2 * h);
-    }
-    return g;
-  };
+  auto fd = [&](std::vector<double>& v) { return test::central_difference(v, loss); };
   const auto gm = fd(m), gl = fd(ls);
   const double em = test::max_rel_err(dmean.data(), gm.data(), gm.size());
   const double el = test::max_rel_err(dls, gl.data(), 3);

@@ -45,6 +45,22 @@ inline bool bit_equal(const float* a, const float* b, std::size_t n) {
   return std::memcmp(a, b, n * sizeof(float)) == 0;
 }
 
+// d loss / d v[i] for every i by central differences of step h (loss() reads v; v is restored)
+template <class Loss>
+std::vector<double> central_difference(std::vector<double>& v, const Loss& loss, double h = 1e-6) {
+  std::vector<double> g(v.size());
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const double o = v[i];
+    v[i] = o + h;
+    const double lp = loss();
+    v[i] = o - h;
+    const double lm = loss();
+    v[i] = o;
+    g[i] = (lp - lm) / (2 * h);
+  }
+  return g;
+}
+
 // runs f with 1 and then 2 OpenMP threads; restores the previous setting
 template <class F>
 void with_threads(int t, F&& f) {

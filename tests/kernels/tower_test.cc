@@ -76,17 +76,7 @@ TEST(Tower, BackwardMatchesFiniteDifferences) {
     for (std::size_t i = 0; i < y.size(); ++i) s += G[i] * y[i];
     return s;
   };
-  std::vector<double> fd(p.size());
-  const double h = 1e-6;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const double o = p[i];
-    p[i] = o + h;
-    const double lp = loss();
-    p[i] = o - h;
-    const double lm = loss();
-    p[i] = o;
-    fd[i] = (lp - lm) / (2 * h);
-  }
+  const std::vector<double> fd = test::central_difference(p, loss);
   const double e = test::max_rel_err(net.grads.data(), fd.data(), fd.size());
   std::printf("[ tower backward vs FD ] max rel err %.2e over %zu params\n", e, fd.size());
   EXPECT_LT(e, 1e-5);
