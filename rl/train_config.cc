@@ -332,22 +332,7 @@ RolloutShape rollout_shape(const TrainConfig& c, int episode_steps) {
 std::vector<std::pair<std::string, std::string>> config_values(const TrainConfig& cfg) {
   TrainConfig c = cfg;
   std::vector<std::pair<std::string, std::string>> out;
-  for (const ConfigKey& k : config_keys(c)) {
-    std::ostringstream s;
-    std::visit(
-        [&](auto* p) {
-          using T = std::remove_pointer_t<decltype(p)>;
-          if constexpr (std::is_same_v<T, bool>)
-            s << (*p ? "true" : "false");
-          else if constexpr (std::is_same_v<T, float>) {
-            s.precision(9);
-            s << static_cast<double>(*p);
-          } else
-            s << *p;
-        },
-        k.value);
-    out.emplace_back(k.name, s.str());
-  }
+  for (const ConfigKey& k : config_keys(c)) out.emplace_back(k.name, format_value(k, false));
   return out;
 }
 

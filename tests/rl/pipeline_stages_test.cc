@@ -248,7 +248,7 @@ TEST_F(PipelineStages, ResumeComparesTheResolvedConfiguration) {
   // a key that changes a run: refused, naming run and key
   o.sets = {"phase2.instinct.hazard_punishment=7"};
   std::string e = error_of(o);
-  EXPECT_NE(e.find("run phase2: key 'instinct.hazard_punishment' is 100 there, 7 here"), std::string::npos) << e;
+  EXPECT_NE(e.find("run phase2: key 'instinct.hazard_punishment' is 100.0 there, 7.0 here"), std::string::npos) << e;
   o.sets = {"pipeline.seeds=[1, 2, 3]"};
   e = error_of(o);
   EXPECT_NE(e.find("key 'pipeline.seeds' is [1,2] there, [1,2,3] here"), std::string::npos) << e;

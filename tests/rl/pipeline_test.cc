@@ -6,8 +6,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
-#include <string>
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "common/atomic_file.h"
 #include "rl/train_config.h"
@@ -59,7 +59,7 @@ TEST(Pipeline, TinyPresetWritesSummary) {
   } catch (const OutputError& e) {
     const std::string msg = e.what();
     EXPECT_NE(msg.find("holds a different experiment"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("run push/ir2l/seed1: key 'hazard_penalty' is 10 there, 9 here"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("run push/ir2l/seed1: key 'hazard_penalty' is 10.0 there, 9.0 here"), std::string::npos) << msg;
   }
   EXPECT_EQ(read_text(o.out_dir + "/summary.json"), summary_before);
   // and a folder that is not a pipeline's is not resumed into
