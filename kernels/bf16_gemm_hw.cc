@@ -7,16 +7,16 @@
 #include "kernels/simd.h"
 
 #if defined(IR2L_KERNELS_AVX512)
+#include <cpuid.h>
 #include <omp.h>
 #include <sys/syscall.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
-#include <cpuid.h>
-#include <vector>
 #include <cstdint>
 #include <cstring>
+#include <vector>
 
 #include "common/aligned.h"
 #include "kernels/peak.h"

@@ -4,10 +4,10 @@
 #include <chrono>
 #include <filesystem>
 #include <map>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
-#include <mutex>
 #include <thread>
 
 #include "common/atomic_file.h"

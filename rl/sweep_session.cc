@@ -8,9 +8,9 @@
 #include <thread>
 #include <tuple>
 
+#include "common/atomic_file.h"
 #include "rl/job_pool.h"
 #include "rl/overall_progress.h"
-#include "common/atomic_file.h"
 #include "rl/sweep_internal.h"
 #include "rl/trainer.h"
 
