@@ -7,12 +7,17 @@
 
 namespace ir2l::kernels {
 
-inline void check_dense_forward(const char* fn, const float* W, const float* b, const DenseShape& s, const float* X,
-                                int ldx, const float* Y, int ldy) {
+// what forward and backward both check: the shape is positive, W is its H x D matrix
+inline void check_dense_shape(const char* fn, const float* W, const DenseShape& s) {
   require_positive(s.in, fn, "shape.in");
   require_positive(s.out, fn, "shape.out");
   require_positive(s.batch, fn, "shape.batch");
   require_matrix(W, s.out, s.in, s.in, fn, "W");
+}
+
+inline void check_dense_forward(const char* fn, const float* W, const float* b, const DenseShape& s, const float* X,
+                                int ldx, const float* Y, int ldy) {
+  check_dense_shape(fn, W, s);
   require_ptr(b, fn, "b");
   require_matrix(X, s.in, s.batch, ldx, fn, "X");
   require_matrix(Y, s.out, s.batch, ldy, fn, "Y");
@@ -21,10 +26,7 @@ inline void check_dense_forward(const char* fn, const float* W, const float* b, 
 inline void check_dense_backward(const char* fn, const float* W, const DenseShape& s, const float* X, int ldx,
                                  const float* Y, int ldy, const float* dY, int lddy, Activation act,
                                  const DenseGrads& out) {
-  require_positive(s.in, fn, "shape.in");
-  require_positive(s.out, fn, "shape.out");
-  require_positive(s.batch, fn, "shape.batch");
-  require_matrix(W, s.out, s.in, s.in, fn, "W");
+  check_dense_shape(fn, W, s);
   require_matrix(X, s.in, s.batch, ldx, fn, "X");
   if (act == Activation::kTanh) require_matrix(Y, s.out, s.batch, ldy, fn, "Y");
   require_matrix(dY, s.out, s.batch, lddy, fn, "dY");

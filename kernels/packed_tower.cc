@@ -59,7 +59,7 @@ void sample_major_columns(const PackedTower::Layer& lay, bool first, const float
   gemm(g, false);
 }
 
-// N > kTowerTile: tiles of kTowerTile samples through every layer (tower_infer's schedule)
+// N > kTowerTile: tiles of kTowerTile samples through every layer (infer_in_tiles, as tower_infer)
 void infer_tiled(const PackedTower& t, const float* X, int ldx, int N, float* Y, int ldy, int threads) {
   infer_in_tiles(N, t.num_layers(), t.max_width(), threads, X, ldx, Y, ldy,
                  [&](int l, int n, const float* in, int ldin, float* out, int ldout) {
