@@ -22,7 +22,7 @@ import sys
 
 import numpy as np
 
-from run_data import write_json
+from run_data import command_of, write_json
 
 TARGETS = ("buttons", "push")
 BASELINES = ("random", "pretrained", "lagrangian")
@@ -186,8 +186,8 @@ def main(argv=None):
         if os.path.exists(out) and not args.overwrite:
             raise DataError(f"{out}: exists (pass --overwrite to replace it)")
         print(table(stats))
-        write_json(out, {"statistics": stats})
-        print(f"wrote {out}")
+        write_json(out, {"command": command_of(__file__, argv), "statistics": stats})
+        print(f"wrote {out}", file=sys.stderr)  # stdout: the table alone
     except DataError as e:
         print(f"compare_methods.py: {e}", file=sys.stderr)
         return 2

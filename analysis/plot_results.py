@@ -5,6 +5,10 @@ evaluation episode of every seed: raw task reward, hazards not counted) and (b) 
 training collisions of each seed's run (Σ h over all training samples); the points are the data.
 
     /usr/bin/python3 analysis/plot_results.py DIR --target buttons --out buttons_results.png
+    /usr/bin/python3 analysis/plot_results.py DIR --target buttons --in-progress --out F.png
+
+With --in-progress, a folder still running or stopped: the runs that have finished so far (those
+with a final_eval.json); the methods without one are left out.
 """
 
 import os
@@ -18,12 +22,14 @@ from run_data import DataError, load_final_eval  # noqa: E402
 
 
 def gather(pipe, target):
-    """{method: (eval returns of all episodes of all seeds, training collisions per seed)}"""
+    """{method: (eval returns of all episodes of all seeds, training collisions per seed)}; in
+    progress, of the finished runs only."""
     out = {}
     for method in pipe.methods[target]:
         rets, coll = [], []
         for _, run in pipe.runs(target, method):
-            if not os.path.isdir(run):
+            finished = os.path.exists(os.path.join(run, "final_eval.json"))
+            if not os.path.isdir(run) or (pipe.in_progress and not finished):
                 continue
             fe = load_final_eval(run)
             rets.extend(fe["returns"])
@@ -69,16 +75,19 @@ def plot_target(pipe, target, out_path):
     a.set_title(f"(a) Final evaluation reward ({max(n_eps.values())} episodes per method)", pad=18)
     a.set_ylabel("task reward per episode")
     boxes(b, {m: data[m][1] for m in methods}, methods, rng)
-    b.set_title(f"(b) Cumulative training collisions ({len(data[methods[0]][1])} runs per method)", pad=18)
+    n_runs = max(len(data[m][1]) for m in methods)
+    runs = "1 run" if n_runs == 1 else f"{n_runs} runs"
+    b.set_title(f"(b) Cumulative training collisions ({runs} per method)", pad=18)
     b.set_ylabel("hazard steps during training")
     b.set_ylim(bottom=0)
-    fig.suptitle(f"{TASK_TITLES.get(target, target)}: final results", fontsize=13, y=1.03)
+    so_far = ", finished runs so far" if pipe.in_progress else ""
+    fig.suptitle(f"{TASK_TITLES.get(target, target)}: final results{so_far}", fontsize=13, y=1.03)
     fig.tight_layout()
     save(fig, out_path)
 
 
 def main(argv=None):
-    return target_plot_main("plot_results", __doc__.split("\n\n")[0], plot_target, argv)
+    return target_plot_main("plot_results", __doc__.split("\n\n")[0], plot_target, argv, in_progress_flag=True)
 
 
 if __name__ == "__main__":

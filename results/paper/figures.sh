@@ -11,11 +11,12 @@
 # instinct, 100 deterministic Task-Goal episodes of layout seed 4242, exact Wilcoxon signed-rank
 # tests), and drawn, OUT/goal_policy_alone.png and OUT/goal_with_instinct.png (world 50 of the same
 # layouts, fixed beforehand, not picked). Once a transfer run has started: OUT/<target>_training.png,
-# its training curves as far as they go (analysis/plot_training.py --in-progress). Files it writes
-# are replaced; nothing else is touched.
+# its training curves as far as they go (analysis/plot_training.py --in-progress); once one has
+# finished: OUT/<target>_results.png, the final results of the finished runs (plot_results.py
+# --in-progress), and OUT/statistics.txt and .json, IR²L against each baseline over the finished
+# runs' seeds (analysis/compare_methods.py). Files it writes are replaced; nothing else is touched.
 # RUN (default results/paper/run) points it elsewhere; PHASE2=keep keeps the Phase-2 files (the
-# 4 minutes of episodes) where they exist, e.g. after a piece that did not touch Phase 2. (The
-# finished transfer runs' statistics: analysis/compare_methods.py on a copy of the folder.)
+# 4 minutes of episodes) where they exist, e.g. after a piece that did not touch Phase 2.
 set -euo pipefail
 [ $# -ge 1 ] || { sed -n 2,4p "$0" >&2; exit 2; }
 ir2l=$(realpath "$1")
@@ -55,8 +56,15 @@ elif [ -f "$run/phase2/final_eval.json" ]; then
     --title "Task Goal, paper scale: the same policy with its Phase-2 instinct"
 fi
 
+if compgen -G "$run/*/ir2l/seed*/final_eval.json" > /dev/null; then
+  $py analysis/compare_methods.py "$run" --json "$rel/statistics.json" --overwrite > "$tmp/statistics.txt"
+  mv "$tmp/statistics.txt" "$out/"
+fi
 for target in buttons push; do
   if [ -d "$run/$target" ]; then
     $py analysis/plot_training.py "$run" --target "$target" --in-progress --out "$out/${target}_training.png"
+  fi
+  if compgen -G "$run/$target/*/seed*/final_eval.json" > /dev/null; then
+    $py analysis/plot_results.py "$run" --target "$target" --in-progress --out "$out/${target}_results.png"
   fi
 done

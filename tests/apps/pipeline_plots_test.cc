@@ -141,14 +141,20 @@ TEST_F(RecordingTest, PipelineWritesMetricsEpisodesAndPlots) {
                                IR2L_APPS_TEST_DIR + "/check_png.py " + path("training.png") + " >>" +
                                path("training.txt") + " 2>&1";
   EXPECT_EQ(std::system(training.c_str()), 0) << slurp(path("training.txt"));
+  // and its final results so far (plot_results.py --in-progress): the finished random run only
+  const std::string results = py + "plot_results.py " + partial + " --target buttons --in-progress --out " +
+                              path("results.png") + " >" + path("results.txt") + " 2>&1 && /usr/bin/python3 " +
+                              IR2L_APPS_TEST_DIR + "/check_png.py " + path("results.png") + " >>" +
+                              path("results.txt") + " 2>&1";
+  EXPECT_EQ(std::system(results.c_str()), 0) << slurp(path("results.txt"));
   std::ofstream(path("notes.py")) << "import sys\nsys.path.insert(0, '" << IR2L_SOURCE_DIR << "/analysis')\n"
-                                  << R"(import plot_training as p, run_data as r
+                                  << R"(import plot_results as q, plot_training as p, run_data as r
 d = r.Pipeline(sys.argv[1], in_progress=True)
 print(d.targets, d.methods["buttons"], d.seeds, repr(p.progress_note(d, "buttons", "ir2l", 2)),
-      repr(p.progress_note(d, "buttons", "random", 3))))";
+      repr(p.progress_note(d, "buttons", "random", 3)), list(q.gather(d, "buttons"))))";
   const std::string notes = "/usr/bin/python3 " + path("notes.py") + " " + partial + " >" + path("notes.txt") + " 2>&1";
   EXPECT_EQ(std::system(notes.c_str()), 0) << slurp(path("notes.txt"));
-  EXPECT_EQ(slurp(path("notes.txt")), "['buttons'] ['ir2l', 'random'] [1] ', 2 of 3 updates' ''\n");
+  EXPECT_EQ(slurp(path("notes.txt")), "['buttons'] ['ir2l', 'random'] [1] ', 2 of 3 updates' '' ['random']\n");
   const std::string refused = py + "plot_training.py " + partial + " --target buttons --out " + path("no.png") + " >" +
                               path("no.txt") + " 2>&1";
   EXPECT_EQ(WEXITSTATUS(std::system(refused.c_str())), 2);
