@@ -262,10 +262,11 @@ TEST_F(PipelineCli, StagesMissingStageFailedRunEvalAndConfigs) {
                   std::string(IR2L_SOURCE_DIR) + "/analysis " + IR2L_BINARY + " " + path("p"));
     EXPECT_EQ(r.code, 0) << r.out << r.err;
   }
-  // analysis/progress_summary.py and pipeline_cost.py: figures known by hand, then this finished
-  // folder (every run against its final_eval.json; nothing left to run)
+  // analysis/progress_summary.py, pipeline_cost.py and compare_final_evals.py: figures known by
+  // hand, then this finished folder (every run against its final_eval.json; nothing left to run;
+  // IR2L and random paired episode by episode)
   if (std::system("/usr/bin/python3 -c 'import numpy' 2>/dev/null") == 0) {
-    for (const char* check : {"progress_summary_check.py", "pipeline_cost_check.py"}) {
+    for (const char* check : {"progress_summary_check.py", "pipeline_cost_check.py", "compare_final_evals_check.py"}) {
       r = run_shell("/usr/bin/python3 " + std::string(IR2L_APPS_TEST_DIR) + "/" + check + " " +
                     std::string(IR2L_SOURCE_DIR) + "/analysis " + path("p"));
       EXPECT_EQ(r.code, 0) << check << "\n" << r.out << r.err;
