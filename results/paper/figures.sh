@@ -13,8 +13,10 @@
 # layouts, fixed beforehand, not picked). Once a transfer run has started: OUT/<target>_training.png,
 # its training curves as far as they go (analysis/plot_training.py --in-progress); once one has
 # finished: OUT/<target>_results.png, the final results of the finished runs (plot_results.py
-# --in-progress), and OUT/statistics.txt and .json, IR²L against each baseline over the finished
-# runs' seeds (analysis/compare_methods.py). Files it writes are replaced; nothing else is touched.
+# --in-progress), OUT/statistics.txt and .json, IR²L against each baseline over the finished
+# runs' seeds (analysis/compare_methods.py), and OUT/<target>_<baseline>_episodes.txt and .json,
+# seed 1's final IR²L policy against the baseline's on the same 50 layouts (compare_final_evals.py).
+# Files it writes are replaced; nothing else is touched.
 # RUN (default results/paper/run) points it elsewhere; PHASE2=keep keeps the Phase-2 files (the
 # 4 minutes of episodes) where they exist, e.g. after a piece that did not touch Phase 2.
 set -euo pipefail
@@ -67,4 +69,12 @@ for target in buttons push; do
   if compgen -G "$run/$target/*/seed*/final_eval.json" > /dev/null; then
     $py analysis/plot_results.py "$run" --target "$target" --in-progress --out "$out/${target}_results.png"
   fi
+  for baseline in random pretrained lagrangian; do  # seed 1's final policies on the same layouts
+    a=$run/$target/ir2l/seed1 b=$run/$target/$baseline/seed1
+    if [ -f "$a/final_eval.json" ] && [ -f "$b/final_eval.json" ]; then
+      $py analysis/compare_final_evals.py "$a" "$b" --json "$rel/${target}_${baseline}_episodes.json" --overwrite \
+        > "$tmp/episodes.txt"
+      mv "$tmp/episodes.txt" "$out/${target}_${baseline}_episodes.txt"
+    fi
+  done
 done
