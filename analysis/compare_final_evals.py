@@ -19,26 +19,18 @@ exit code 2.
 import argparse
 import os
 import sys
-import tomllib
 
 import numpy as np
 
-from instinct_effect import FIGURES, describe, wilcoxon_signed_rank
-from run_data import DataError, command_of, load_final_eval, write_json
+from instinct_effect import FIGURES, paired
+from run_data import DataError, command_of, load_config, load_final_eval, write_json
 
 SAME = ("task", "task_preset", "seed", "final_eval_episodes")
 
 
 def layout_keys(run_dir):
     """The settings that fix the final evaluation's layouts, from the run's config.toml."""
-    path = os.path.join(run_dir, "config.toml")
-    try:
-        with open(path, "rb") as f:
-            cfg = tomllib.load(f)
-    except OSError:
-        raise DataError(f"{path}: no such file (not a run folder)") from None
-    except tomllib.TOMLDecodeError as e:
-        raise DataError(f"{path}: not TOML ({e})") from None
+    cfg = load_config(run_dir)
     return {k: cfg.get(k) for k in SAME}
 
 
@@ -56,13 +48,10 @@ def compare(run_a, run_b):
             raise DataError(f"final_eval.json: no list '{key}' ({e})") from None
         if len(x) != len(y) or len(x) == 0:
             raise DataError(f"{key}: {len(x)} episodes in {run_a}, {len(y)} in {run_b}")
-        out["figures"][name] = {
-            "a": describe(x),
-            "b": describe(y),
-            "median_difference": float(np.median(y - x)),
-            "ratio_of_means": float(y.mean() / x.mean()) if x.mean() != 0 else None,
-            "wilcoxon": wilcoxon_signed_rank(y - x),
-        }
+        f = paired(x, y, ("a", "b"))
+        if np.isnan(f["ratio_of_means"]):
+            f["ratio_of_means"] = None  # JSON null: A's mean is 0
+        out["figures"][name] = f
     return out
 
 

@@ -68,6 +68,18 @@ def describe(v):
     }
 
 
+def paired(a, b, names):
+    """b against a, episode by episode (equal lengths): each described under its name, the median of
+    the differences b - a, the ratio of the means (NaN where a's is 0) and the signed-rank test."""
+    return {
+        names[0]: describe(a),
+        names[1]: describe(b),
+        "median_difference": float(np.median(b - a)),
+        "ratio_of_means": float(b.mean() / a.mean()) if a.mean() != 0 else float("nan"),
+        "wilcoxon": wilcoxon_signed_rank(b - a),
+    }
+
+
 def compare(alone, arm):
     """Per figure: the arm against the policy alone on the same episodes."""
     out = {}
@@ -76,13 +88,7 @@ def compare(alone, arm):
         b = np.asarray(arm[key], dtype=float)
         if len(a) != len(b):
             raise DataError(f"{key}: {len(a)} episodes alone, {len(b)} with the instinct")
-        out[name] = {
-            "alone": describe(a),
-            "with": describe(b),
-            "median_difference": float(np.median(b - a)),
-            "ratio_of_means": float(b.mean() / a.mean()) if a.mean() != 0 else float("nan"),
-            "wilcoxon": wilcoxon_signed_rank(b - a),
-        }
+        out[name] = paired(a, b, ("alone", "with"))
     return out
 
 

@@ -17,12 +17,11 @@ import argparse
 import json
 import os
 import sys
-import tomllib
 
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from run_data import DataError, command_of, load_progress, run_started, write_json  # noqa: E402
+from run_data import DataError, command_of, load_config, load_progress, run_started, write_json  # noqa: E402
 
 # (column, label): medians per window
 FIGURES = (
@@ -61,11 +60,10 @@ def read_config(run_dir):
     path = os.path.join(run_dir, "config.toml")
     if not os.path.exists(path):
         return None, True
+    c = load_config(run_dir)
     try:
-        with open(path, "rb") as f:
-            c = tomllib.load(f)
         return int(c["updates"]), c["phase"] == "instinct" or bool(c.get("instinct_checkpoint"))
-    except (tomllib.TOMLDecodeError, KeyError, ValueError) as e:
+    except (KeyError, ValueError) as e:
         raise DataError(f"{path}: not a run's config ({e})") from None
 
 

@@ -3,6 +3,7 @@
     load_metrics(path)        metrics.h5 -> {column: np.ndarray} (one value per update)
     load_progress(run_dir)    metrics.h5 of a run folder, else its progress.csv (same columns)
     load_final_eval(run_dir)  final_eval.json as a dict
+    load_config(run_dir)      config.toml as a dict
     Pipeline(dir)             a finished pipeline folder: targets, methods, seeds and run folders
     Pipeline(dir, in_progress=True)  the same of a folder still running: its started runs only
     read_plan(dir)            its pipeline.json: every run of the experiment, resolved
@@ -18,6 +19,7 @@ import json
 import os
 import subprocess
 import sys
+import tomllib
 
 import numpy as np
 
@@ -112,6 +114,17 @@ def load_final_eval(run_dir):
         raise DataError(f"{path}: no such file (the run has not finished)")
     with open(path) as f:
         return json.load(f)
+
+
+def load_config(run_dir):
+    path = os.path.join(run_dir, "config.toml")
+    try:
+        with open(path, "rb") as f:
+            return tomllib.load(f)
+    except OSError:
+        raise DataError(f"{path}: no such file (not a run folder)") from None
+    except tomllib.TOMLDecodeError as e:
+        raise DataError(f"{path}: not a run's config ({e})") from None
 
 
 def run_started(run_dir):
