@@ -4,6 +4,7 @@
 // workload) sit in `meta`, placed as they are in the JSON report.
 #pragma once
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
 #include <ostream>
 #include <string>
@@ -30,6 +31,12 @@ struct Figure {
 
 // fast / plain, 0 where the twin gave nothing
 inline double ratio_of(double fast, double plain) { return plain > 0 ? fast / plain : 0.0; }
+
+// the median of repeats (the upper one of an even count)
+inline double median_of(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
 
 // a figure with the JSON's default names of fast and plain, ratio = ratio_of(fast, plain)
 Figure make_figure(FigureGroup group, const std::string& key, std::vector<std::string> json_path, double fast,

@@ -2,14 +2,8 @@
 // (measured FP32 FMA peak, measured memory bandwidth). Medians over repeats, one run.
 #include <omp.h>
 
-#include <unistd.h>
-
 #include <algorithm>
-#include <chrono>
-#include <cstdio>
-#include <filesystem>
 #include <fstream>
-#include <functional>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -17,20 +11,18 @@
 #include <tuple>
 #include <vector>
 
-#include "git_revision.h"  // generated at build time (cmake/GitRevision.cmake)
 #include "apps/bench_bf16.h"
+#include "apps/bench_env.h"
+#include "apps/bench_logging.h"
 #include "apps/bench_report.h"
 #include "apps/bench_training.h"
 #include "apps/commands.h"
-#include "apps/rollout_loop.h"
 #include "common/atomic_file.h"
-#include "common/philox.h"
 #include "kernels/bandwidth.h"
 #include "kernels/peak.h"
 #include "kernels/workloads.h"
 #include "rl/trainer.h"
-#include "sim/batch_env.h"
-#include "sim/world_fields.h"
+#include "sim/task_params.h"
 
 namespace ir2l::apps {
 namespace {
@@ -53,11 +45,6 @@ struct BenchArgs {
   bool paper_update = false;
 };
 
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
 std::string cpu_model() {
   std::ifstream in("/proc/cpuinfo");
   std::string line;
@@ -71,189 +58,6 @@ double load_average() {
   double v = -1;
   in >> v;
   return v;
-}
-
-// env steps/s of one task, fast or plain: the median over repeats of steps [10, 10 + env_steps) of
-// an episode; every repeat starts from the same fresh reset and the same actions, so each repeat,
-// fast or plain, steps exactly the same worlds through the same window (the work grows as the
-// robots reach boxes and buttons later in an episode, so different windows would not compare)
-double env_rate(const sim::TaskParams& params, const BenchArgs& a, sim::StepMode mode, int repeats) {
-  constexpr int kWarmup = 10;
-  sim::BatchEnv env(params, a.worlds, 1, {a.threads, mode});
-  const auto stride = static_cast<size_t>(env.stride());
-  AlignedVector<float> obs(sim::kObsDim * stride), reward(stride), cost(stride);
-  std::vector<uint8_t> done(stride);
-  const int total = kWarmup + a.env_steps;
-  std::vector<AlignedVector<float>> actions(static_cast<size_t>(total), AlignedVector<float>(2 * stride, 0.0f));
-  for (int t = 0; t < total; ++t)
-    for (int w = 0; w < a.worlds; ++w) {
-      const auto b = CounterRng(1, static_cast<uint32_t>(w), static_cast<uint32_t>(t), kStreamActions).block(0);
-      actions[static_cast<size_t>(t)][static_cast<size_t>(w)] = uniform01(b.v[0]) * 2 - 1;
-      actions[static_cast<size_t>(t)][stride + static_cast<size_t>(w)] = uniform01(b.v[1]) * 2 - 1;
-    }
-  const sim::StepOutput out{obs.data(), reward.data(), cost.data(), done.data(), nullptr, nullptr};
-  std::vector<double> rates;
-  for (int r = 0; r < repeats; ++r) {
-    env.reset(obs.data());  // episode 0 of every world again: the same layouts
-    for (int t = 0; t < kWarmup; ++t) env.step(actions[static_cast<size_t>(t)].data(), out);
-    const auto t0 = std::chrono::steady_clock::now();
-    for (int t = kWarmup; t < total; ++t) env.step(actions[static_cast<size_t>(t)].data(), out);
-    const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    rates.push_back(static_cast<double>(a.worlds) * a.env_steps / dt);
-  }
-  return median(rates);
-}
-
-// elements per world of a WorldState field that every env step streams: one of a per-step field, one
-// per object of the task of a button / hazard field, none of an event field (read only by the rare
-// per-world events: episode start, goal re-spawn)
-double streamed_per_world(sim::FieldKind kind, const sim::TaskParams& p) {
-  switch (kind) {
-    case sim::FieldKind::step:
-      return 1;
-    case sim::FieldKind::event:
-      return 0;
-    case sim::FieldKind::button:
-      return p.buttons_num;
-    case sim::FieldKind::hazard:
-      return p.hazards_num;
-  }
-  return 0;
-}
-
-// bytes an env step moves per world, from the world state's field table (sim/world_fields.h) and the
-// types of StepOutput: the streamed state read and written (every streamed field counted both ways:
-// the table does not say which ones a step only reads), the 2 float actions read, the observation,
-// reward, cost and done written. The former hand-written sum (6 doubles, 13 floats, 5 integers,
-// 2 floats per object; 4 bytes each for reward, cost, done) counted 19 bytes more per step for
-// every task (goal 1076 -> 1057, buttons 820 -> 801, push 964 -> 945): the two event fields
-// (episode, rng_draws: 2 x 4 bytes read and written) and done as 4 bytes (it is a uint8_t).
-template <class T>
-constexpr double bytes_of(T* sim::StepOutput::*) {
-  return sizeof(T);  // one element of an output array
-}
-
-double env_bytes_per_step(const sim::TaskParams& p) {
-  double state = 0;
-#define IR2L_BENCH_FIELD_BYTES(T, name, kind, member) \
-  state += static_cast<double>(sizeof(T)) * streamed_per_world(sim::FieldKind::kind, p);
-  IR2L_WORLD_FIELDS(IR2L_BENCH_FIELD_BYTES)
-#undef IR2L_BENCH_FIELD_BYTES
-  const double outputs = sim::kObsDim * bytes_of(&sim::StepOutput::obs) + bytes_of(&sim::StepOutput::reward) +
-                         bytes_of(&sim::StepOutput::cost) + bytes_of(&sim::StepOutput::done);
-  return 2 * state + 2 * sizeof(float) + outputs;  // 2 actions of float (BatchEnv::step)
-}
-
-// HDF5 logging (io/rollout_writer.h at default settings: uncompressed, a flush every 1000 steps):
-// the same Task Goal rollout (fixed seed) with and without recording every transition, alternating,
-// medians over repeats; for the write rate, the limit is a plain sequential write of as many bytes
-// (fwrite in 8 MiB blocks, no fsync — as HDF5's flush) into the same folder. Three policies: uniform
-// random actions (the simulator alone: the hardest case for the writer) and an untrained IR2L agent
-// at the small preset's and at the paper's size (3x64 / 3x512 policy + instinct actors in the loop,
-// as in `ir2l rollout --checkpoint`).
-void add_logging_figures(const BenchArgs& a, BenchReport& report) {
-  namespace fs = std::filesystem;
-  const fs::path dir = a.log_dir.empty() ? fs::temp_directory_path() : fs::path(a.log_dir);
-  const std::string stem = (dir / ("ir2l_bench_" + std::to_string(::getpid()))).string();
-  const sim::TaskParams params = sim::default_task_params(sim::Task::goal);
-  RolloutLoopOptions o;
-  o.worlds = a.log_worlds;
-  o.steps = a.log_steps;
-  o.seed = 1;
-  o.threads = a.threads;
-  auto fresh_agent = [&](int width) {
-    LoadedAgent agent;
-    agent.cfg.phase = "instinct";  // builds a fresh policy and instinct
-    agent.cfg.network.hidden_width = width;
-    agent.cfg.threads = a.threads;
-    agent.agent = rl::build_agent(agent.cfg);
-    return agent;
-  };
-  const LoadedAgent small_agent = fresh_agent(64), paper_agent = fresh_agent(512);
-
-  auto one = [&](const char* key, const char* label, const LoadedAgent* who) {
-    std::vector<double> without, with, write_rate, busy;
-    double bytes = 0;
-    for (int r = 0; r < a.log_repeats; ++r) {
-      bench_progress(std::string("HDF5 logging, ") + label + ", without, repeat " + std::to_string(r + 1));
-      const RolloutLoopStats base = run_rollout_loop(o, params, who, {});
-      without.push_back(base.samples / base.wall);
-      bench_progress(std::string("HDF5 logging, ") + label + ", with, repeat " + std::to_string(r + 1));
-      io::RolloutWriterOptions w;
-      w.path = stem + ".h5";
-      w.overwrite = true;
-      w.num_worlds = o.worlds;
-      w.stride = (o.worlds + sim::kBlock - 1) / sim::kBlock * sim::kBlock;
-      w.episode_length = params.num_steps;
-      w.seed = o.seed;
-      w.config_json = R"({"command": "bench"})";
-      w.git_revision = IR2L_GIT_REVISION;
-      double rate = 0;
-      {
-        io::RolloutWriter writer(w);
-        const RolloutLoopStats s = run_rollout_loop(o, params, who, {&writer, nullptr});
-        rate = s.samples / s.wall;
-        bytes = writer.bytes_written();
-        write_rate.push_back(bytes / s.wall);
-        busy.push_back(writer.writer_seconds() / s.wall);
-      }
-      with.push_back(rate);
-      std::error_code ec;
-      fs::remove(w.path, ec);
-    }
-    // fast = with logging, plain = the same rollout without; the limit: a plain sequential write
-    // (the fraction of it: below, once measured)
-    const double f = median(without), l = median(with);
-    Figure e =
-        make_figure(FigureGroup::logging, std::string("hdf5_logged_steps_per_s_") + key, {"hdf5_logging", key}, l, f, 0,
-                    "plain_sequential_write", "fraction_of_plain_write", std::string("steps/s logged to HDF5, ") + key);
-    e.ratio = l / f;
-    e.fast_name = "steps_per_s_with_logging";
-    e.plain_name = "steps_per_s_without_logging";
-    e.extra = {{"overhead", 1.0 - l / f},
-               {"write_mbytes_per_s", median(write_rate) / 1e6},
-               {"writer_thread_busy_fraction", median(busy)},
-               {"mbytes_per_run", bytes / 1e6}};
-    e.ratio_digits = 2;
-    char suffix[64];
-    std::snprintf(suffix, sizeof suffix, "   overhead %.1f %%", 100 * (1.0 - l / f));
-    e.text_suffix = suffix;
-    return e;
-  };
-  json& j = report.meta["hdf5_logging"];
-  j["workload"] = {{"task", "goal"},           {"worlds", o.worlds},     {"steps", o.steps}, {"threads", a.threads},
-                   {"repeats", a.log_repeats}, {"folder", dir.string()}, {"compress", 0},    {"flush_every", 1000}};
-  std::vector<Figure> figures = {one("random_policy", "random policy", nullptr),
-                                 one("agent_3x64", "IR2L agent 3x64", &small_agent),
-                                 one("agent_3x512", "IR2L agent 3x512", &paper_agent)};
-
-  // the limit: a plain buffered sequential write of as many bytes into the same folder
-  bench_progress("HDF5 logging, plain sequential write (the limit)");
-  const double bytes = figures[0].extra["mbytes_per_run"].get<double>() * 1e6;
-  std::vector<char> block(8u << 20, 1);
-  std::vector<double> raw;
-  for (int r = 0; r < a.log_repeats; ++r) {
-    const std::string path = stem + ".raw";
-    const auto t0 = std::chrono::steady_clock::now();
-    {
-      std::FILE* fp = std::fopen(path.c_str(), "wb");
-      if (!fp) throw std::runtime_error(path + ": cannot write (--log-dir)");
-      for (double done = 0; done < bytes; done += static_cast<double>(block.size()))
-        if (std::fwrite(block.data(), 1, block.size(), fp) != block.size()) {
-          std::fclose(fp);
-          throw std::runtime_error(path + ": write failed (disk full?)");
-        }
-      std::fclose(fp);
-    }
-    raw.push_back(bytes / std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-    std::error_code ec;
-    fs::remove(path, ec);
-  }
-  j["plain_write_mbytes_per_s"] = median(raw) / 1e6;
-  for (Figure& f : figures) {
-    f.fraction = f.extra["write_mbytes_per_s"].get<double>() / j["plain_write_mbytes_per_s"].get<double>();
-    report.add(std::move(f));
-  }
 }
 
 void run_bench(const BenchArgs& a) {
@@ -297,20 +101,13 @@ void run_bench(const BenchArgs& a) {
                          "instinct actor + log-std and critic: forward, PPO loss, backward, "
                          "grad-norm clip, Adam"}};
 
-  report["env_steps_per_s"] = json::object();  // present with no task too
-  for (const auto& [name, task] : tasks) {
-    const sim::TaskParams params = sim::default_task_params(task);
-    bench_progress("env steps/s, task " + name + ", fast");
-    const double fast = env_rate(params, a, sim::StepMode::fast, a.repeats);
-    bench_progress("env steps/s, task " + name + ", plain twin");
-    const double plain = env_rate(params, a, sim::StepMode::plain, std::max(1, a.repeats / 2));
-    const double bytes = env_bytes_per_step(params);
-    Figure e = make_figure(FigureGroup::env, "env_steps_per_s_" + name, {"env_steps_per_s", name}, fast, plain,
-                           fast * bytes / (bw.gbytes_per_s * 1e9), "memory_bandwidth", "fraction_of_memory_bandwidth",
-                           "env steps/s, " + name + " (" + std::to_string(a.worlds) + " worlds)");
-    e.extra = {{"bytes_per_step", bytes}};
-    r.add(std::move(e));
-  }
+  EnvBenchArgs env;
+  env.threads = a.threads;
+  env.worlds = a.worlds;
+  env.env_steps = a.env_steps;
+  env.repeats = a.repeats;
+  env.bandwidth_gbytes_per_s = bw.gbytes_per_s;
+  add_env_figures(env, tasks, r);
 
   auto kernel_entry = [&](const char* key, const char* label, auto& workload, double samples_per_run) {
     bench_progress(std::string(label) + ", fast");
@@ -345,7 +142,15 @@ void run_bench(const BenchArgs& a) {
     b.fp32_peak_gflops = peak.gflops;
     add_bf16_figures(b, r);
   }
-  if (!a.no_log) add_logging_figures(a, r);
+  if (!a.no_log) {
+    LoggingBenchArgs log;
+    log.threads = a.threads;
+    log.worlds = a.log_worlds;
+    log.steps = a.log_steps;
+    log.repeats = a.log_repeats;
+    log.dir = a.log_dir;
+    add_logging_figures(log, r);
+  }
   if (!a.no_train) {
     // end to end: rollout + PPO update of a policy on Task Goal (Phase 1), timed over whole updates,
     // fast and the plain twin (TrainConfig::implementation = "plain": every kernel's plain twin and
