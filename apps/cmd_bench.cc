@@ -101,13 +101,12 @@ void run_bench(const BenchArgs& a) {
                          "instinct actor + log-std and critic: forward, PPO loss, backward, "
                          "grad-norm clip, Adam"}};
 
-  EnvBenchArgs env;
-  env.threads = a.threads;
-  env.worlds = a.worlds;
-  env.env_steps = a.env_steps;
-  env.repeats = a.repeats;
-  env.bandwidth_gbytes_per_s = bw.gbytes_per_s;
-  add_env_figures(env, tasks, r);
+  add_env_figures({.threads = a.threads,
+                   .worlds = a.worlds,
+                   .env_steps = a.env_steps,
+                   .repeats = a.repeats,
+                   .bandwidth_gbytes_per_s = bw.gbytes_per_s},
+                  tasks, r);
 
   auto kernel_entry = [&](const char* key, const char* label, auto& workload, double samples_per_run) {
     bench_progress(std::string(label) + ", fast");
@@ -142,15 +141,13 @@ void run_bench(const BenchArgs& a) {
     b.fp32_peak_gflops = peak.gflops;
     add_bf16_figures(b, r);
   }
-  if (!a.no_log) {
-    LoggingBenchArgs log;
-    log.threads = a.threads;
-    log.worlds = a.log_worlds;
-    log.steps = a.log_steps;
-    log.repeats = a.log_repeats;
-    log.dir = a.log_dir;
-    add_logging_figures(log, r);
-  }
+  if (!a.no_log)
+    add_logging_figures({.threads = a.threads,
+                         .worlds = a.log_worlds,
+                         .steps = a.log_steps,
+                         .repeats = a.log_repeats,
+                         .dir = a.log_dir},
+                        r);
   if (!a.no_train) {
     // end to end: rollout + PPO update of a policy on Task Goal (Phase 1), timed over whole updates,
     // fast and the plain twin (TrainConfig::implementation = "plain": every kernel's plain twin and
