@@ -1,5 +1,6 @@
 #include "apps/bench_env.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 
