@@ -168,17 +168,17 @@ void PipelineSession::prepare(const std::string& workers) {
     f.stream() << s.preset.text();
     f.commit();
   }
-  if (!widened.is_null() && fs::exists(s.out / "pipeline.json")) {
-    AtomicFile f((s.out / "pipeline.json").string(), true);
-    f.stream() << widened.dump(2) << "\n";
-    f.commit();
+  // pipeline.json: a new folder's resolved preset, or an existing one widened by this preset's methods
+  const fs::path resolved = s.out / "pipeline.json";
+  json doc = widened;
+  if (!fs::exists(resolved)) {
+    doc = resolved_doc(s.preset, s.jobs);
+    doc["preset"] = s.preset.path();
+    doc["set"] = s.preset.overrides();
   }
-  if (!fs::exists(s.out / "pipeline.json")) {
-    AtomicFile f((s.out / "pipeline.json").string(), true);
-    json d = resolved_doc(s.preset, s.jobs);
-    d["preset"] = s.preset.path();
-    d["set"] = s.preset.overrides();
-    f.stream() << d.dump(2) << "\n";
+  if (!doc.is_null()) {
+    AtomicFile f(resolved.string(), true);
+    f.stream() << doc.dump(2) << "\n";
     f.commit();
   }
 
