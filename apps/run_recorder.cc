@@ -142,10 +142,12 @@ void RunRecorder::start(const std::string& run_dir, int done_updates) {
   config_text_ = read_text_file<std::runtime_error>((dir / "config.toml").string());
   std::error_code ec;
   if (done_updates == 0) fs::remove_all(dir / "rollouts", ec);  // a new run: none of an earlier one
-  // the run's progress.csv columns (PPO-Lagrangian adds some, rl/progress_log.h)
+  // the run's progress.csv columns (PPO-Lagrangian adds some; a resumed run keeps those it started
+  // with, rl/progress_log.h)
   rl::TrainConfig cfg;
   rl::apply_toml(cfg, config_text_, (dir / "config.toml").string());
-  const std::vector<std::string>& columns = rl::progress_columns(cfg.lagrangian_on());
+  const std::vector<std::string> columns =
+      rl::read_progress_header((dir / "progress.csv").string(), cfg.lagrangian_on());
   metrics_ = std::make_unique<io::MetricsWriter>(
       (dir / "metrics.h5").string(), columns, kept_rows(dir, done_updates, columns), config_text_, opt_.git_revision);
 }

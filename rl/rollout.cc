@@ -83,13 +83,13 @@ RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task
                     {threads, cfg.plain() ? sim::StepMode::plain : sim::StepMode::fast});
   const auto stride = static_cast<std::size_t>(env.stride());
   AlignedVector<float> raw(sim::kObsDim * stride), a_final(2 * stride, 0.0f), reward(stride), cost(stride);
-  std::vector<std::uint8_t> done(stride, 0);
+  std::vector<std::uint8_t> done(stride, 0), goal_met(stride, 0);
   AlignedVector<float> mean_p(2 * uN), a_p(2 * uN), a_prev(2 * uN, 0.0f), x_i, mean_i(3 * uN), o(3 * uN), m(uN, 1.0f);
   AlignedVector<float> r_norm(uN), af(2 * uN);
   if (with_instinct && !train_instinct) x_i.assign(static_cast<std::size_t>(sim::kObsDim + 2) * uN, 0.0f);
   AlignedVector<float> terminal(observer ? sim::kObsDim * stride : 0);  // observed runs only
-  const sim::StepOutput out{raw.data(), reward.data(), cost.data(), done.data(), observer ? terminal.data() : nullptr,
-                            nullptr};
+  const sim::StepOutput out{
+      raw.data(), reward.data(), cost.data(), done.data(), observer ? terminal.data() : nullptr, goal_met.data()};
   const std::uint64_t noise = derive_seed(cfg.seed, SeedPurpose::noise, static_cast<std::uint64_t>(update));
   const bool policy_det = train_instinct && cfg.instinct.deterministic_policy;
   const bool instinct_det = !train_instinct && cfg.instinct.deterministic_instinct;
@@ -202,6 +202,7 @@ RolloutStats collect_rollout(const TrainConfig& cfg, const sim::TaskParams& task
       if (with_cost) buf.costs[col + uw] = h;
       buf.masks[next + uw] = done[uw] ? 0.0f : 1.0f;
       st.collisions += h;
+      st.goals += goal_met[uw];
       st.raw_reward += reward[uw];
       st.train_reward += r;
       if (with_instinct) st.modulation += m[uw];

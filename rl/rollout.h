@@ -38,6 +38,7 @@ struct RolloutBuffer {
 
 struct RolloutStats {
   double collisions = 0;      // Σ h over all samples
+  double goals = 0;           // goal events over all samples (goal reached, button pressed, box in goal)
   double raw_reward = 0;      // Σ r over all samples
   double train_reward = 0;    // Σ of the trained net's reward
   double modulation = 0;      // Σ m (IR²L runs)

@@ -282,8 +282,10 @@ TrainResult train(TrainConfig cfg, const TrainOptions& opt) {
                                r.roll.episode_length / eps,
                                ev.mean_return(),
                                ev.mean_cost(),
+                               ev.mean_goals(),
                                r.roll.collisions,
                                state.counters.collisions,
+                               r.roll.goals,
                                r.roll.train_reward / samples_per_update,
                                r.roll.modulation / samples_per_update,
                                r.upd.loss_pi,
@@ -306,8 +308,8 @@ TrainResult train(TrainConfig cfg, const TrainOptions& opt) {
                                state.counters.samples};
     if (cfg.lagrangian_on())
       for (double v : {r.lambda, r.mean_episode_cost, r.upd.loss_vc, r.upd.cost_value_mean}) row.push_back(v);
-    log.append(row);
-    if (opt.observer) opt.observer->update_done(u, row);
+    const std::vector<double> written = log.append(row);
+    if (opt.observer) opt.observer->update_done(u, written);
     save_checkpoint(ckpt, agent, state);
     if (improved) save_checkpoint(best, agent, state);
     if (cfg.status_every > 0 && (u % cfg.status_every == 0 || u == cfg.updates)) {

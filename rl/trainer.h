@@ -26,8 +26,8 @@ class TrainObserver {
   virtual void start(const std::string& run_dir, int done_updates) = 0;
   // an observer for the env steps of update `update`'s rollout (1-based), or null to not watch it
   virtual RolloutObserver* rollout_observer(int update) = 0;
-  // after each update, with the row appended to progress.csv (progress_columns()), before the
-  // checkpoint of that update is written
+  // after each update, with the row as appended to progress.csv (the file's columns: a resumed run
+  // keeps those it started with, rl/progress_log.h), before the checkpoint of that update is written
   virtual void update_done(int update, const std::vector<double>& row) = 0;
 };
 

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <sstream>
 #include <nlohmann/json.hpp>
 
 #include "io/metrics_writer.h"
@@ -131,6 +133,48 @@ TEST_F(RecordingTest, ResumeKeepsMetricsConsistentWithProgress) {
   EXPECT_EQ(io::read_metrics(run + "/metrics.h5").rows(), 1u);
   ASSERT_EQ(ir2l("train --overwrite --out " + run + " " + kQuickRun + " --set updates=1").code, 0);
   EXPECT_FALSE(fs::exists(run + "/rollouts"));
+}
+
+// a folder started by a build without the goal columns goes on without them, in progress.csv and
+// metrics.h5, and computes what a run of this build does
+TEST_F(RecordingTest, AnOlderBuildsRunGoesOnInItsOwnColumns) {
+  const std::string old = path("old"), whole = path("whole");
+  ASSERT_EQ(ir2l("train --out " + whole + " " + kQuickRun + " --set updates=3").code, 0);
+  ASSERT_EQ(ir2l("train --out " + old + " " + kQuickRun + " --set updates=2").code, 0);
+  std::vector<std::string> header;
+  std::vector<std::vector<double>> rows;
+  RecordingTest::read_csv(old + "/progress.csv", header, rows);
+  std::vector<std::size_t> keep;
+  for (std::size_t c = 0; c < header.size(); ++c)
+    if (header[c] != "Metrics/TrainGoals" && header[c] != "Metrics/EvalGoals") keep.push_back(c);
+  ASSERT_EQ(keep.size() + 2, header.size());
+  {  // as an older build wrote it (its metrics.h5 stays: it no longer matches, so it is rebuilt)
+    std::ifstream in(old + "/progress.csv");
+    std::string text, line;
+    while (std::getline(in, line)) {
+      std::vector<std::string> cells;
+      std::stringstream ss(line);
+      for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+      for (std::size_t i = 0; i < keep.size(); ++i) text += (i ? "," : "") + cells[keep[i]];
+      text += "\n";
+    }
+    std::ofstream(old + "/progress.csv") << text;
+  }
+  const RunResult r = ir2l("train --resume --out " + old + " " + kQuickRun + " --set updates=3");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("metrics.h5 rebuilt from progress.csv (2 rows)"), std::string::npos) << r.out;
+  expect_metrics_equal_progress(old);
+  std::vector<std::string> h_old, h_whole;
+  std::vector<std::vector<double>> r_old, r_whole;
+  RecordingTest::read_csv(old + "/progress.csv", h_old, r_old);
+  RecordingTest::read_csv(whole + "/progress.csv", h_whole, r_whole);
+  ASSERT_EQ(h_old.size(), keep.size());
+  ASSERT_EQ(r_old.size(), 3u);
+  for (std::size_t i = 0; i < keep.size(); ++i) {
+    ASSERT_EQ(h_old[i], h_whole[keep[i]]);
+    if (h_old[i].rfind("Time/", 0) == 0) continue;
+    for (std::size_t u = 0; u < 3; ++u) EXPECT_EQ(r_old[u][i], r_whole[u][keep[i]]) << h_old[i] << " update " << u + 1;
+  }
 }
 
 TEST_F(RecordingTest, BadRecordOptionsAreOneLineErrorsBeforeAnyOutput) {

@@ -8,7 +8,9 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "rl/checkpoint.h"
 #include "rl/composition.h"
@@ -19,6 +21,26 @@ namespace ir2l::rl {
 namespace {
 
 using test::same_params;
+
+// one column of a progress.csv by name
+std::vector<double> column_of(const std::string& path, const std::string& name) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  std::stringstream head(line);
+  int at = -1, i = 0;
+  for (std::string c; std::getline(head, c, ','); ++i)
+    if (c == name) at = i;
+  std::vector<double> out;
+  if (at < 0) return out;
+  while (std::getline(in, line)) {
+    std::stringstream row(line);
+    std::string cell;
+    for (int j = 0; j <= at; ++j) std::getline(row, cell, ',');
+    out.push_back(std::stod(cell));
+  }
+  return out;
+}
 
 TEST(Trainer, PpoLearnsTaskGoalWithoutHazards) {
   TrainConfig c;
@@ -41,6 +63,13 @@ TEST(Trainer, PpoLearnsTaskGoalWithoutHazards) {
               r.final_eval.mean_return(), quantile(r.final_eval.returns, 0.5), c.updates, s);
   EXPECT_GT(r.final_eval.mean_return(), before + 5.0);  // > 5 goals' worth of reward per episode
   EXPECT_EQ(r.counters.collisions, 0.0);
+  // the training rollouts reach the goal more often as the policy learns (16 episodes per update)
+  const std::vector<double> goals = column_of(dir + "/progress.csv", "Metrics/TrainGoals");
+  ASSERT_EQ(goals.size(), static_cast<std::size_t>(c.updates));
+  std::printf("goals in the training rollout: %.0f in update 1, %.0f in update %d\n", goals.front(), goals.back(),
+              c.updates);
+  EXPECT_GT(goals.back(), 3.0 * c.worlds);
+  EXPECT_LT(goals.front(), goals.back());
   std::filesystem::remove_all(dir);
 }
 
