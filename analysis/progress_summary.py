@@ -8,8 +8,9 @@ finished or still running). Per run: the updates done of those planned (config.t
 that started it (run.json), the training time (Σ Time/Total), the time per update (median and
 quartiles of Time/Total, Time/Rollout, Time/Update, Time/Eval), and per window of updates the
 medians of the training collisions per update, the mean modulation m (where an instinct acts), the
-training-episode return and hazard steps, the evaluation return, with the cumulative training
-collisions at the window's end. Default windows: 1-10, then blocks of --block (50) updates. Bad
+training-episode return and hazard steps, the evaluation return, the goal events per update
+(where the run records them: runs started by builds with Metrics/TrainGoals), with the cumulative
+training collisions at the window's end. Default windows: 1-10, then blocks of --block (50) updates. Bad
 input is one line on stderr and exit code 2.
 """
 
@@ -31,6 +32,8 @@ FIGURES = (
     ("Metrics/EpCost", "hazard steps / training episode"),
     ("Metrics/EvalRet", "evaluation return"),
 )
+# recorded by builds that write it (older run folders lack it): shown where the run has it
+GOALS = ("Metrics/TrainGoals", "goal events / update")
 TIMES = (("Time/Total", "update"), ("Time/Rollout", "rollout"), ("Time/Update", "PPO update"), ("Time/Eval", "eval"))
 
 
@@ -84,6 +87,11 @@ def quartiles(values):
     return {"median": float(med), "q25": float(q25), "q75": float(q75)}
 
 
+def figures_of(data):
+    """The (column, label) pairs of FIGURES and, where the run records it, GOALS."""
+    return FIGURES + ((GOALS,) if GOALS[0] in data else ())
+
+
 def summarize(run_dir, windows=None, block=50):
     data = load_progress(run_dir)
     missing = [c for c, _ in FIGURES + TIMES + (("Metrics/CumCollisions", ""),) if c not in data]
@@ -109,7 +117,7 @@ def summarize(run_dir, windows=None, block=50):
         hi = min(hi, done)
         rows = slice(lo - 1, hi)
         w = {"first": lo, "last": hi}
-        w.update({label: float(np.median(data[c][rows])) for c, label in FIGURES})
+        w.update({label: float(np.median(data[c][rows])) for c, label in figures_of(data)})
         if not with_instinct:
             w["mean m"] = None  # no instinct acts: the column holds no modulation
         w["cumulative training collisions"] = float(data["Metrics/CumCollisions"][hi - 1])
@@ -143,16 +151,17 @@ def table(s, root):
     of = f" of {s['planned_updates']}" if s["planned_updates"] else ""
     state = "finished" if s["finished"] else "not finished"
     t = s["seconds_per_update"]
+    labels = [label for _, label in FIGURES] + ([GOALS[1]] if s["windows"] and GOALS[1] in s["windows"][0] else [])
     times = ", ".join(f"{label} {t[label]['median']:.1f} s" for _, label in TIMES[1:])
     lines = [
         f"{name}: {s['updates']}{of} updates ({state}), {s['training_s']:,.0f} s of training",
         f"  per update: {t['update']['median']:.1f} s (quartiles {t['update']['q25']:.1f}-{t['update']['q75']:.1f} s;"
         f" {times}; medians)",
-        "  | updates | " + " | ".join(label for _, label in FIGURES) + " | cumulative training collisions |",
-        "  " + "|---" * (len(FIGURES) + 2) + "|",
+        "  | updates | " + " | ".join(labels) + " | cumulative training collisions |",
+        "  " + "|---" * (len(labels) + 2) + "|",
     ]
     for w in s["windows"]:
-        cells = [cell(w[label]) for _, label in FIGURES]
+        cells = [cell(w[label]) for label in labels]
         lines.append(
             f"  | {w['first']}–{w['last']} | "
             + " | ".join(cells)

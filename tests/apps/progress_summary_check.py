@@ -64,6 +64,7 @@ def main():
         d = ps.summarize(ir2l)  # 1-10, then blocks of 50: 1-13
         check([(x["first"], x["last"]) for x in d["windows"]] == [(1, 10), (1, 13)], f"default {d['windows']}")
         check(ps.summarize(random)["windows"][0]["mean m"] is None, "a run without an instinct has a mean m")
+        check("goal events / update" not in w[0], f"a run without the goal column has goals: {w[0]}")
         check(ps.run_dirs(os.path.join(tmp, "p")) == [ir2l, random], "the run folders of a pipeline folder")
 
         out = os.path.join(tmp, "s.json")
@@ -99,6 +100,8 @@ def main():
             check(s["finished"] and s["updates"] == s["planned_updates"], f"{name}: {s['updates']} updates")
             last = s["windows"][-1]["cumulative training collisions"]
             check(last == fe["training_collisions"], f"{name}: {last} != {fe['training_collisions']} collisions")
+            goals = s["windows"][-1].get("goal events / update")
+            check(goals is not None and goals >= 0, f"{name}: goal events per update {goals}")
 
     return check.report()
 
