@@ -1,6 +1,7 @@
 // Whether a folder holds this experiment: its pipeline.json and each run's config.toml against the
 // preset (rl/pipeline_internal.h).
 #include <algorithm>
+#include <cstdlib>
 #include <map>
 
 #include "common/atomic_file.h"
@@ -16,6 +17,18 @@ const std::vector<std::string>& ignored_keys() {
   static const std::vector<std::string> k = {"threads", "rollout_threads", "policy_checkpoint", "instinct_checkpoint",
                                              "status_every"};
   return k;
+}
+
+// one config value as two builds wrote it into pipeline.json: the same text, or the same number
+// (builds before config values were formatted as config.toml writes them wrote a float key's 1.0 as
+// "1"); a float key compares as the float it is
+bool same_value(const std::string& a, const std::string& b) {
+  if (a == b) return true;
+  if (a.empty() || b.empty()) return false;
+  char* end_a = nullptr;
+  char* end_b = nullptr;
+  const double x = std::strtod(a.c_str(), &end_a), y = std::strtod(b.c_str(), &end_b);
+  return *end_a == '\0' && *end_b == '\0' && static_cast<float>(x) == static_cast<float>(y);
 }
 
 }  // namespace
@@ -101,7 +114,7 @@ json check_same_experiment(const fs::path& out, const std::string& out_dir, cons
     for (const auto& [k, v] : config_values(j.cfg)) {
       if (std::find(ignored_keys().begin(), ignored_keys().end(), k) != ignored_keys().end()) continue;
       const std::string there = o.contains(k) ? o[k].get<std::string>() : defaults[k];
-      if (there != v) refuse("run " + j.name + ": key '" + k + "' is " + there + " there, " + v + " here");
+      if (!same_value(there, v)) refuse("run " + j.name + ": key '" + k + "' is " + there + " there, " + v + " here");
     }
   }
   if (!extended) return nullptr;

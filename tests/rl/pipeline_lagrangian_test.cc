@@ -90,6 +90,21 @@ TEST_F(PipelineLagrangian, RunsWithoutStagesAndResumesAnOlderFolder) {
   PipelineOptions again = o;
   again.resume = true;
   EXPECT_EQ(error_of(again), "(no error)");
+  // pipeline.json of a build before config values were written as config.toml writes them: a float
+  // key's 1.0 as "1"; the same experiment
+  json plain = old;
+  int rewritten = 0;
+  for (auto& [name, run] : plain["runs"].items())
+    for (auto& [k, v] : run.items()) {
+      const std::string t = v.get<std::string>();
+      if (t.size() > 2 && t.compare(t.size() - 2, 2, ".0") == 0) {
+        v = t.substr(0, t.size() - 2);
+        ++rewritten;
+      }
+    }
+  ASSERT_GT(rewritten, 0);
+  std::ofstream(out / "pipeline.json") << plain.dump(2);
+  EXPECT_EQ(error_of(again), "(no error)");
   // a key of an older folder that differs from this experiment is still refused
   old["runs"]["buttons/random/seed1"]["ppo.lr"] = "0.5";
   std::ofstream(out / "pipeline.json") << old.dump(2);
