@@ -87,9 +87,11 @@ inline std::uint32_t bits_b(const GemmArgs& g, int k, int n) {
   return k < g.K && n < g.N ? bf16_bits(op_b(g, k, n)) : 0u;
 }
 
-// the start of an accumulator row: the bias, C (accumulate), or +0
+// the start of an accumulator row of up to 16 columns: C (accumulate), the row's bias, the columns'
+// bias (bias_cols), or +0
 inline __m512 acc_start(const GemmArgs& g, int m, int n0, int cols) {
   if (g.accumulate) return _mm512_maskz_loadu_ps(mask_n(cols), g.C + static_cast<long>(m) * g.ldc + n0);
+  if (g.bias_cols != nullptr) return _mm512_maskz_loadu_ps(mask_n(cols), g.bias_cols + n0);
   return g.bias != nullptr ? _mm512_set1_ps(g.bias[m]) : _mm512_setzero_ps();
 }
 
