@@ -21,6 +21,7 @@
 #include "common/aligned.h"
 #include "kernels/peak.h"
 #include "kernels/simd_tanh.h"
+#include "kernels/simd_transpose.h"
 #endif
 
 namespace ir2l::kernels {
@@ -115,10 +116,6 @@ void run_tasks(int tasks, bool parallel, F&& f) {
 // ---- AVX512-BF16: 12 rows x 32 columns, 24 zmm accumulators, one K pair per step -------------------
 constexpr int kMr = 12, kNr = 32;
 
-struct Avx512Packs {
-  AlignedVector<std::uint32_t> a, b;
-};
-
 __attribute__((target("avx512f,avx512bw,avx512vl,avx512bf16"))) void avx512bf16_block(const GemmArgs& g, int kp,
                                                                                       const std::uint32_t* ap,
                                                                                       const std::uint32_t* bp, int m0,
@@ -148,36 +145,112 @@ __attribute__((target("avx512f,avx512bw,avx512vl,avx512bf16"))) void avx512bf16_
   }
 }
 
+// ---- AVX512-BF16 packs, vectorised: each K pair (k, k + 1) as one 32-bit word, low half k + 1 and
+// high half k (VDPBF16PS adds the high, odd-numbered element first); zeros for the padding -----------
+
+// 16 floats rounded to BF16 (nearest even; NaN quietened as bf16_bits), the BF16 bits in the high half
+// of each 32-bit lane (the low half is not cleared)
+__attribute__((target("avx512f,avx512bw"))) inline __m512i round_high(__m512 x) {
+  const __m512i u = _mm512_castps_si512(x);
+  const __m512i lsb = _mm512_and_si512(_mm512_srli_epi32(u, 16), _mm512_set1_epi32(1));
+  const __m512i r = _mm512_add_epi32(u, _mm512_add_epi32(lsb, _mm512_set1_epi32(0x7FFF)));
+  const __mmask16 nan =
+      _mm512_cmpgt_epu32_mask(_mm512_and_si512(u, _mm512_set1_epi32(0x7FFFFFFF)), _mm512_set1_epi32(0x7F800000));
+  return _mm512_mask_or_epi32(r, nan, u, _mm512_set1_epi32(0x00400000));
+}
+
+// pairs of two rows: out[j] = (bf16(r0[j]) << 16) | bf16(r1[j]) for j < n, r1 == nullptr reading zeros
+// (the padding pair of an odd K); lanes from n to 16 zero
+__attribute__((target("avx512f,avx512bw"))) inline __m512i pair_rows(const float* r0, const float* r1, int n) {
+  const __mmask16 m = mask_n(n);
+  const __m512i h0 = round_high(_mm512_maskz_loadu_ps(m, r0));
+  const __m512i h1 = r1 != nullptr ? round_high(_mm512_maskz_loadu_ps(m, r1)) : _mm512_setzero_si512();
+  const __m512i v = _mm512_mask_blend_epi16(0xAAAAAAAAu, _mm512_srli_epi32(h1, 16), h0);
+  return _mm512_maskz_mov_epi32(m, v);
+}
+
+// one row whose K elements are contiguous: pairs j0 .. j0 + 15 of it, word j = (bf16(x[2j]) << 16) |
+// bf16(x[2j + 1]), x[K] and beyond read as zero
+__attribute__((target("avx512f,avx512bw"))) inline __m512i row_pairs16(const float* x, int K, int j0) {
+  // 32-bit word j of the result: 16-bit words 4j + 3 (the odd element's BF16) and 4j + 1 (the even's)
+  alignas(64) static constexpr std::uint16_t kIdx[32] = {3,  1,  7,  5,  11, 9,  15, 13, 19, 17, 23,
+                                                         21, 27, 25, 31, 29, 35, 33, 39, 37, 43, 41,
+                                                         47, 45, 51, 49, 55, 53, 59, 57, 63, 61};
+  const int k0 = 2 * j0;
+  const __m512i lo = round_high(_mm512_maskz_loadu_ps(mask_n(K - k0), x + k0));
+  const __m512i hi = round_high(_mm512_maskz_loadu_ps(mask_n(K - k0 - 16), x + k0 + 16));
+  return _mm512_permutex2var_epi16(lo, _mm512_load_si512(kIdx), hi);
+}
+
+// a panel of `width` rows (12 of A or 32 of B) whose pairs are contiguous in memory (A not transposed,
+// B transposed): rows [r0, rows) of x (leading dimension ld) into panel[k * width + r], 16 rows x 16
+// pairs at a time through a register transpose
+__attribute__((target("avx512f,avx512bw"))) void pack_contiguous(const float* x, long ld, int r0, int rows, int K,
+                                                                 int width, std::uint32_t* panel) {
+  const int kp = (K + 1) / 2;
+  for (int j0 = 0; j0 < kp; j0 += 16) {
+    const int nj = std::min(16, kp - j0);
+    for (int g0 = 0; g0 < width; g0 += 16) {
+      const int n = std::min(16, width - g0);  // rows of this group in the panel
+      __m512 r[16], t[16];
+#pragma GCC unroll 16
+      for (int i = 0; i < 16; ++i) {
+        const int row = r0 + g0 + i;
+        r[i] = i < n && row < rows ? _mm512_castsi512_ps(row_pairs16(x + row * ld, K, j0)) : _mm512_setzero_ps();
+      }
+      transpose16x16(r, t);
+      for (int j = 0; j < nj; ++j)
+        _mm512_mask_storeu_epi32(panel + (j0 + j) * width + g0, mask_n(n), _mm512_castps_si512(t[j]));
+    }
+  }
+}
+
+// a panel whose pairs lie in two rows of x (A transposed, B not): columns [c0, cols) of rows 2k, 2k + 1
+__attribute__((target("avx512f,avx512bw"))) void pack_row_pairs(const float* x, long ld, int c0, int cols, int K,
+                                                                int width, std::uint32_t* panel) {
+  constexpr int kAhead = 8;  // pairs: the rows are far apart (ld), too far for the hardware prefetcher
+  const int kp = (K + 1) / 2, n = std::min(width, cols - c0);
+  for (int k = 0; k < kp; ++k) {
+    const float* e = x + 2L * k * ld + c0;
+    const float* o = 2 * k + 1 < K ? e + ld : nullptr;
+    if (2 * (k + kAhead) + 1 < K)
+      for (int v = 0; v < n; v += 16) {
+        _mm_prefetch(reinterpret_cast<const char*>(e + 2L * kAhead * ld + v), _MM_HINT_T0);
+        _mm_prefetch(reinterpret_cast<const char*>(e + (2L * kAhead + 1) * ld + v), _MM_HINT_T0);
+      }
+    for (int v = 0; v < width; v += 16)
+      _mm512_mask_storeu_epi32(panel + k * width + v, mask_n(width - v), pair_rows(e + v, o ? o + v : nullptr, n - v));
+  }
+}
+
 void gemm_avx512bf16(const GemmArgs& g, bool parallel) {
-  thread_local Avx512Packs s;
+  thread_local AlignedVector<std::uint32_t> packed_a;
   const int kp = (g.K + 1) / 2;  // K pairs (the last one padded with a zero when K is odd)
   const int n_mb = (g.M + kMr - 1) / kMr, n_nb = (g.N + kNr - 1) / kNr;
-  s.a.resize(static_cast<std::size_t>(n_mb) * kp * kMr);
-  s.b.resize(static_cast<std::size_t>(n_nb) * kp * kNr);
-  std::uint32_t* pa = s.a.data();
-  std::uint32_t* pb = s.b.data();
-  // a pair (k, k + 1) packed as (low: k + 1, high: k): VDPBF16PS adds the high (odd) half first
+  packed_a.resize(static_cast<std::size_t>(n_mb) * kp * kMr);
+  std::uint32_t* pa = packed_a.data();
   run_tasks(n_mb, parallel, [&](int mb) {
     std::uint32_t* ap = pa + static_cast<long>(mb) * kp * kMr;
-    for (int k = 0; k < kp; ++k)
-      for (int r = 0; r < kMr; ++r)
-        ap[k * kMr + r] = (bits_a(g, mb * kMr + r, 2 * k) << 16) | bits_a(g, mb * kMr + r, 2 * k + 1);
+    if (g.trans_a)  // A[k][m]
+      pack_row_pairs(g.A, g.lda, mb * kMr, g.M, g.K, kMr, ap);
+    else
+      pack_contiguous(g.A, g.lda, mb * kMr, g.M, g.K, kMr, ap);
   });
-  run_tasks(n_nb, parallel, [&](int nb) {
-    std::uint32_t* bp = pb + static_cast<long>(nb) * kp * kNr;
-    for (int k = 0; k < kp; ++k)
-      for (int c = 0; c < kNr; ++c)
-        bp[k * kNr + c] = (bits_b(g, 2 * k, nb * kNr + c) << 16) | bits_b(g, 2 * k + 1, nb * kNr + c);
-  });
-  // a task: one B panel against a run of row blocks (the panel stays in L2)
+  // a task: packs one B panel into its own buffer (it stays in L2) and runs a run of row blocks on it
   const int threads = parallel ? omp_get_max_threads() : 1;
   const int chunks = std::clamp((4 * threads + n_nb - 1) / n_nb, 1, n_mb);
   const int per = (n_mb + chunks - 1) / chunks;
   run_tasks(n_nb * chunks, parallel, [&](int t) {
+    thread_local AlignedVector<std::uint32_t> packed_b;
     const int nb = t / chunks, ch = t % chunks;
+    packed_b.resize(static_cast<std::size_t>(kp) * kNr);
+    std::uint32_t* bp = packed_b.data();
+    if (g.trans_b)  // B[n][k]
+      pack_contiguous(g.B, g.ldb, nb * kNr, g.N, g.K, kNr, bp);
+    else
+      pack_row_pairs(g.B, g.ldb, nb * kNr, g.N, g.K, kNr, bp);
     for (int mb = ch * per; mb < std::min(n_mb, (ch + 1) * per); ++mb)
-      avx512bf16_block(g, kp, pa + static_cast<long>(mb) * kp * kMr, pb + static_cast<long>(nb) * kp * kNr, mb * kMr,
-                       nb * kNr);
+      avx512bf16_block(g, kp, pa + static_cast<long>(mb) * kp * kMr, bp, mb * kMr, nb * kNr);
   });
 }
 

@@ -12,6 +12,7 @@
 #include "kernels/check.h"
 #include "kernels/simd.h"
 #include "kernels/simd_tanh.h"
+#include "kernels/simd_transpose.h"
 
 namespace ir2l::kernels {
 namespace {
@@ -39,36 +40,10 @@ constexpr int kPfB = 8;                    // B prefetch distance (k steps)
 // t[j][i] = src[i * ld + j] for i < rows (zero rows past `rows`), j < 16: a 16 x 16 in-register
 // transpose (the transposing packs of dW = dZ·Xᵀ move whole cache lines instead of single floats)
 inline void transpose16(const float* src, long ld, int rows, __m512 t[16]) {
-  __m512 r[16], u[16];
+  __m512 r[16];
 #pragma GCC unroll 16
   for (int i = 0; i < 16; ++i) r[i] = i < rows ? _mm512_loadu_ps(src + i * ld) : _mm512_setzero_ps();
-#pragma GCC unroll 8
-  for (int i = 0; i < 16; i += 2) {
-    u[i] = _mm512_unpacklo_ps(r[i], r[i + 1]);
-    u[i + 1] = _mm512_unpackhi_ps(r[i], r[i + 1]);
-  }
-#pragma GCC unroll 4
-  for (int i = 0; i < 16; i += 4) {
-    r[i] = _mm512_shuffle_ps(u[i], u[i + 2], 0x44);
-    r[i + 1] = _mm512_shuffle_ps(u[i], u[i + 2], 0xEE);
-    r[i + 2] = _mm512_shuffle_ps(u[i + 1], u[i + 3], 0x44);
-    r[i + 3] = _mm512_shuffle_ps(u[i + 1], u[i + 3], 0xEE);
-  }
-  // r[4q + c] holds, in 128-bit lane L, column 4L + c of rows 4q..4q+3
-#pragma GCC unroll 4
-  for (int c = 0; c < 4; ++c) {
-    u[c] = _mm512_shuffle_f32x4(r[c], r[4 + c], 0x88);      // lanes L=0,2 of rows 0-3 | 4-7
-    u[4 + c] = _mm512_shuffle_f32x4(r[c], r[4 + c], 0xDD);  // lanes L=1,3
-    u[8 + c] = _mm512_shuffle_f32x4(r[8 + c], r[12 + c], 0x88);
-    u[12 + c] = _mm512_shuffle_f32x4(r[8 + c], r[12 + c], 0xDD);
-  }
-#pragma GCC unroll 4
-  for (int c = 0; c < 4; ++c) {
-    t[c] = _mm512_shuffle_f32x4(u[c], u[8 + c], 0x88);            // column c      (lane 0)
-    t[8 + c] = _mm512_shuffle_f32x4(u[c], u[8 + c], 0xDD);        // column 8 + c  (lane 2)
-    t[4 + c] = _mm512_shuffle_f32x4(u[4 + c], u[12 + c], 0x88);   // column 4 + c  (lane 1)
-    t[12 + c] = _mm512_shuffle_f32x4(u[4 + c], u[12 + c], 0xDD);  // column 12 + c (lane 3)
-  }
+  transpose16x16(r, t);
 }
 #endif
 

@@ -242,6 +242,35 @@ TEST(Bf16Gemm, DenormalsAndSignedZerosFollowTheDefinedRules) {
   }
 }
 
+TEST(Bf16Gemm, TiesAndLargeValuesRoundAsTheTwinOnEveryPath) {
+  // inputs exactly halfway between two BF16 numbers (to even, up and down), just off halfway, and
+  // large magnitudes whose rounding carries into the exponent: the vectorised packs of the hardware
+  // paths round as bf16_round, in every transpose and across 16-row groups
+  const float ties[] = {1.0f + 0x1p-8f,
+                        1.0f + 3 * 0x1p-8f,
+                        -(1.0f + 0x1p-8f),
+                        1.0f + 0x1p-8f + 0x1p-23f,
+                        1.0f + 0x1p-8f - 0x1p-23f,
+                        0x1.FFFFFEp+60f,
+                        -0x1.FF8p-3f,
+                        0.0f,
+                        -0.0f};
+  for (int t = 0; t < 4; ++t) {
+    const GemmCase c{29, 37, 67, (t & 1) != 0, (t & 2) != 0, 0, Activation::kIdentity};
+    GemmData d = make_data(c, 300 + static_cast<std::uint32_t>(t));
+    for (std::size_t i = 0; i < d.A.size(); i += 2) d.A[i] = ties[i % std::size(ties)] * (i % 5 == 0 ? 0x1p-62f : 1.0f);
+    for (std::size_t i = 1; i < d.B.size(); i += 2) d.B[i] = ties[(i / 3) % std::size(ties)] * 0x1p-62f;
+    const AlignedVector<float> want = plain_result(c, d);
+    for (Bf16Path p : available_paths()) {
+      PathScope scope(p);
+      AlignedVector<float> got = d.C0;
+      gemm(args(c, d, got.data()), true);
+      EXPECT_TRUE(bit_equal(got.data(), want.data(), got.size()))
+          << bf16_path_name(p) << " ta=" << c.ta << " tb=" << c.tb;
+    }
+  }
+}
+
 TEST(Bf16Gemm, CloseToTheExactProductOfTheRoundedInputs) {
   // FP32 accumulation of exact BF16 products: within K·2⁻²⁴ of Σ|a||b| of the double sum
   const GemmCase c{33, 45, 512, false, false, 1, Activation::kIdentity};
