@@ -95,6 +95,9 @@ TEST(Lagrange, CombinedAdvantage) {
 TEST(Lagrange, CostReturnsAreTheRewardReturnsCodeOnCosts) {
   TrainConfig c = lagrangian_config();
   c.ppo.gamma = 0.9f;
+  // enough episodes that a fresh policy collides whatever the build's vector width: the 8 of
+  // lagrangian_config() never collide with AVX-512 bits, these 32 do 86 times
+  c.worlds = 32;
   validate(c);
   Agent agent = build_agent(c);
   ASSERT_TRUE(agent.cost_critic.has_value());
