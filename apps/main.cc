@@ -9,6 +9,7 @@
 #include "common/atomic_file.h"
 #include "io/metrics_writer.h"
 #include "io/rollout_schema.h"
+#include "kernels/simd.h"
 #include "rl/checkpoint.h"
 #include "rl/train_config.h"
 #include "sim/layout.h"
@@ -101,7 +102,9 @@ int main(int argc, char** argv) {
                "): instinct-regulated reinforcement learning at batch scale"};
   app.require_subcommand(1);
   app.option_defaults()->always_capture_default();  // every --help shows each option's default
-  app.set_version_flag("--version", "ir2l " IR2L_VERSION " " IR2L_GIT_REVISION);
+  // the vector ISA the build targets: FP32 results are bit-identical between builds of the same one
+  app.set_version_flag("--version",
+                       std::string("ir2l " IR2L_VERSION " " IR2L_GIT_REVISION " ") + ir2l::kernels::simd::kIsa);
   ir2l::apps::add_replay_command(app);
   ir2l::apps::add_rollout_command(app);
   ir2l::apps::add_train_command(app);

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/atomic_file.h"
+#include "kernels/simd.h"
 #include "rl/checkpoint.h"
 #include "rl/composition.h"
 #include "rl/overall_progress.h"
@@ -231,6 +232,7 @@ TrainResult train(TrainConfig cfg, const TrainOptions& opt) {
         {"git_revision", opt.git_revision},
         {"threads", cfg.threads},
         {"phase", cfg.phase},
+        {"simd", kernels::simd::kIsa},  // the build's vector ISA: FP32 bits depend on it
         {"precision", cfg.precision},
         {"bf16_path", cfg.precision == "bf16" ? kernels::bf16_path_name(kernels::bf16_active_path()) : "none"},
         {"rollout_layout", cfg.rollout_layout},

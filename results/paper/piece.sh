@@ -40,6 +40,7 @@ if [ $collect_only = 0 ]; then
   fi
   before=$(updates_of "$work")
   build=$("$ir2l" --version | cut -d' ' -f3)  # before the run: the binary may be rebuilt while it runs
+  isa=$("$ir2l" --version | cut -d' ' -f4)    # the build's vector ISA (FP32 bits depend on it)
   start=$(date +%s)
   set +e
   "$ir2l" pipeline --preset "$preset" --out "$work" --only "$stages" --resume --stop-after "$stop" --no-plots
@@ -75,7 +76,9 @@ done
 if [ $collect_only = 0 ]; then
   log="$run/pieces.csv"
   [ -f "$log" ] || echo "finished_utc,cpu,threads,build,stages,stop_after,exit_code,wall_s,updates_before,updates_after" > "$log"
-  cpu=$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//; s/,//g')
+  field() { grep -m1 "^$1" /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//; s/,//g'; }
+  # "AMD EPYC (family 26 model 2; avx2 build)": the model name alone does not tell CPUs apart
+  cpu="$(field 'model name') (family $(field 'cpu family') model $(field 'model\s'); ${isa:-unknown} build)"
   echo "$(date -u +%Y-%m-%dT%H:%MZ),$cpu,$(nproc),$build,\"$stages\",$stop,$rc,$wall,\"$before\",\"$(updates_of "$work")\"" >> "$log"
   echo "piece.sh: exit $rc after ${wall}s; committable files in $run ($(du -sh "$run" | cut -f1))"
 fi

@@ -75,6 +75,19 @@ TEST_F(Cli, HelpListsCommandsAndDefaults) {
   EXPECT_NE(rollout.out.find("16384"), std::string::npos);  // the default of --worlds is shown
 }
 
+TEST_F(Cli, VersionNamesTheRevisionAndTheVectorIsa) {
+  // "ir2l VERSION REVISION ISA": results/paper/piece.sh reads the third and fourth fields
+  const Result r = run("--version");
+  EXPECT_EQ(r.code, 0);
+  std::istringstream in(r.out);
+  std::string name, version, revision, isa, rest;
+  in >> name >> version >> revision >> isa;
+  EXPECT_EQ(name, "ir2l");
+  EXPECT_FALSE(revision.empty());
+  EXPECT_TRUE(isa == "avx512" || isa == "avx2" || isa == "scalar") << r.out;
+  EXPECT_FALSE(in >> rest) << r.out;
+}
+
 TEST_F(Cli, ReplayWritesHeaderStepZeroAndOneRowPerAction) {
   write("a.csv", "1,0\n1,0\n0.5,-0.5\n");
   const Result r = run("replay --task goal --actions " + path("a.csv") + " --out " + path("t.csv"));

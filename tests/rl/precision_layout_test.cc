@@ -5,11 +5,15 @@
 
 #include <cstring>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 
+#include "kernels/bf16.h"
+#include "kernels/simd.h"
 #include "rl/checkpoint.h"
 #include "rl/rollout.h"
 #include "rl/trainer.h"
 #include "test_util.h"
+#include "tests/csv_table.h"
 
 namespace ir2l::rl {
 namespace {
@@ -65,6 +69,11 @@ TEST(Precision, CheckpointRecordsItAndOtherPrecisionsAreRefused) {
   load_checkpoint(dir + "/checkpoint.bin", a, s);
   EXPECT_EQ(a.policy->precision(), kernels::Precision::kBf16);
   EXPECT_EQ(stored_precision(s.config_text, "stored"), kernels::Precision::kBf16);
+  // run.json names the precision, the BF16 unit and the build's vector ISA (FP32 bits depend on it)
+  const nlohmann::json run = nlohmann::json::parse(ir2l::testing::slurp(dir + "/run.json"));
+  EXPECT_EQ(run.at("precision"), "bf16");
+  EXPECT_EQ(run.at("bf16_path"), kernels::bf16_path_name(kernels::bf16_active_path()));
+  EXPECT_EQ(run.at("simd"), kernels::simd::kIsa);
   // Phase 2 in FP32 from a BF16 policy: refused, naming the key
   TrainConfig c2 = c;
   c2.phase = "instinct";
