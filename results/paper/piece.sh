@@ -39,8 +39,9 @@ if [ $collect_only = 0 ]; then
     if [ -d "$run" ]; then cp -r "$run/." "$work/" && rm -f "$work/pieces.csv"; fi
   fi
   before=$(updates_of "$work")
-  build=$("$ir2l" --version | cut -d' ' -f3)  # before the run: the binary may be rebuilt while it runs
-  isa=$("$ir2l" --version | cut -d' ' -f4)    # the build's vector ISA (FP32 bits depend on it)
+  # before the run (the binary may be rebuilt while it runs): "ir2l VERSION REVISION ISA", the ISA
+  # being the build's vector ISA, on which FP32 bits depend
+  read -r _ _ build isa < <("$ir2l" --version)
   start=$(date +%s)
   set +e
   "$ir2l" pipeline --preset "$preset" --out "$work" --only "$stages" --resume --stop-after "$stop" --no-plots
