@@ -1,5 +1,6 @@
-// Test helpers shared by the sweep and CLI tests (tests/rl, tests/apps): a file's text, its line count, and a CSV table
-// parsed with RFC 4180 quoting ("" inside quotes), as `ir2l sweep` writes sweep.csv.
+// Test helpers shared by the sweep, pipeline and CLI tests (tests/rl, tests/apps): a file's bytes, its
+// line count, and a CSV table parsed with RFC 4180 quoting ("" inside quotes), as `ir2l sweep` writes
+// sweep.csv.
 #pragma once
 
 #include <filesystem>
@@ -12,8 +13,9 @@ namespace ir2l::testing {
 
 using Table = std::vector<std::vector<std::string>>;
 
+// the bytes of the file at p ("" when it cannot be read)
 inline std::string slurp(const std::filesystem::path& p) {
-  std::ifstream in(p);
+  std::ifstream in(p, std::ios::binary);
   std::stringstream s;
   s << in.rdbuf();
   return s.str();

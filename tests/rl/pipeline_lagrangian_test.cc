@@ -6,27 +6,23 @@
 
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "rl/pipeline.h"
 #include "rl/train_config.h"
 #include "test_util.h"
+#include "tests/csv_table.h"
 
 namespace ir2l::rl {
 namespace {
 namespace fs = std::filesystem;
+using ir2l::testing::slurp;
 using nlohmann::json;
 
 std::string preset_text(const std::string& methods) {
   return test::micro_preset(
       "[pipeline]\nseeds = [1, 2]\nstage_seed = 1000\njobs = 2\ntargets = [\"buttons\"]\nmethods = " + methods + "\n");
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
 std::string error_of(const PipelineOptions& o) {

@@ -8,7 +8,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -17,19 +16,16 @@
 #include "rl/pipeline.h"
 #include "rl/train_config.h"
 #include "test_util.h"
+#include "tests/csv_table.h"
 
 namespace ir2l::rl {
 namespace {
 namespace fs = std::filesystem;
+using ir2l::testing::slurp;
 using nlohmann::json;
 
 const std::string kPreset = test::micro_preset(
     "# a pipeline at the sweep-smoke scale\n[pipeline]\nseeds = [1, 2]\nstage_seed = 1000\njobs = 2\n");
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
 
 json read_json(const fs::path& p) { return json::parse(slurp(p)); }
 
@@ -365,9 +361,8 @@ TEST(ExperimentPresetTest, ShippedTrainConfigsLoad) {
   for (const char* name : {"phase1-small.toml", "phase2-small.toml", "transfer-small.toml"}) {
     SCOPED_TRACE(name);
     const std::string path = std::string(IR2L_SOURCE_DIR) + "/data/configs/" + name;
-    std::ifstream in(path);
-    ASSERT_TRUE(in) << path;
-    const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    ASSERT_TRUE(fs::is_regular_file(path)) << path;
+    const std::string text = slurp(path);
     TrainConfig c;
     ASSERT_NO_THROW(apply_toml(c, text, path));
     if (c.trains_instinct()) c.policy_checkpoint = "pending";
@@ -377,8 +372,7 @@ TEST(ExperimentPresetTest, ShippedTrainConfigsLoad) {
   const ExperimentPreset small("small");
   auto load = [](const char* name) {
     TrainConfig c;
-    std::ifstream in(std::string(IR2L_SOURCE_DIR) + "/data/configs/" + name);
-    apply_toml(c, {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()}, name);
+    apply_toml(c, slurp(std::string(IR2L_SOURCE_DIR) + "/data/configs/" + name), name);
     return c;
   };
   const std::vector<std::string> ignore = {"threads", "policy_checkpoint", "instinct_checkpoint"};

@@ -5,21 +5,18 @@
 
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "common/atomic_file.h"
 #include "rl/train_config.h"
 #include "test_util.h"
+#include "tests/csv_table.h"
 
 namespace ir2l::rl {
 namespace {
 
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
+using ir2l::testing::slurp;
 
 TEST(Pipeline, TinyPresetWritesSummary) {
   PipelineOptions o;
@@ -44,8 +41,8 @@ TEST(Pipeline, TinyPresetWritesSummary) {
   // --resume with a changed preset would reuse runs of the old one: refused, naming the first
   // differing run and key, and the folder is left as it was (comments alone change nothing:
   // tests/rl/pipeline_stages_test.cc)
-  const std::string summary_before = read_text(o.out_dir + "/summary.json");
-  std::string text = read_text(o.preset);
+  const std::string summary_before = slurp(o.out_dir + "/summary.json");
+  std::string text = slurp(o.preset);
   const std::string h10 = "hazard_penalty = 10.0";
   ASSERT_NE(text.find(h10), std::string::npos);
   text.replace(text.find(h10), h10.size(), "hazard_penalty = 9.0");
@@ -61,7 +58,7 @@ TEST(Pipeline, TinyPresetWritesSummary) {
     EXPECT_NE(msg.find("holds a different experiment"), std::string::npos) << msg;
     EXPECT_NE(msg.find("run push/ir2l/seed1: key 'hazard_penalty' is 10.0 there, 9.0 here"), std::string::npos) << msg;
   }
-  EXPECT_EQ(read_text(o.out_dir + "/summary.json"), summary_before);
+  EXPECT_EQ(slurp(o.out_dir + "/summary.json"), summary_before);
   // and a folder that is not a pipeline's is not resumed into
   const std::string other = o.out_dir + "-other";
   std::filesystem::create_directories(other);
@@ -69,7 +66,7 @@ TEST(Pipeline, TinyPresetWritesSummary) {
   PipelineOptions foreign = o;
   foreign.out_dir = other;
   EXPECT_THROW(run_pipeline(foreign), OutputError);
-  EXPECT_EQ(read_text(other + "/notes.txt"), "mine\n");
+  EXPECT_EQ(slurp(other + "/notes.txt"), "mine\n");
   std::filesystem::remove_all(other);
   std::filesystem::remove(edited);
   std::filesystem::remove_all(o.out_dir);
