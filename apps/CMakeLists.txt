@@ -1,5 +1,5 @@
 # the ir2l command line: thin mains over library code
-add_executable(ir2l main.cc cmd_replay.cc cmd_rollout.cc cmd_train.cc cmd_pipeline.cc cmd_eval.cc cmd_bench.cc bench_bf16.cc bench_env.cc bench_logging.cc bench_report.cc cmd_sweep.cc cmd_checkpoint.cc rollout_loop.cc
+add_executable(ir2l main.cc cmd_replay.cc cmd_rollout.cc cmd_train.cc cmd_pipeline.cc cmd_eval.cc cmd_bench.cc bench_bf16.cc bench_env.cc bench_logging.cc bench_report.cc cmd_sweep.cc cmd_checkpoint.cc interrupt.cc rollout_loop.cc
                     run_recorder.cc pipeline_plots.cc)
 target_link_libraries(ir2l PRIVATE ir2l_rl ir2l_io CLI11::CLI11)
 target_compile_definitions(ir2l PRIVATE IR2L_VERSION="${PROJECT_VERSION}" IR2L_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

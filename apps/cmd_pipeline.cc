@@ -8,6 +8,7 @@
 
 #include "git_revision.h"  // generated at build time (cmake/GitRevision.cmake)
 #include "apps/commands.h"
+#include "apps/interrupt.h"
 #include "apps/pipeline_plots.h"
 #include "apps/run_recorder.h"
 #include "rl/pipeline.h"
@@ -35,6 +36,7 @@ void run(PipelineArgs& a) {
   if (!a.stop_after.empty()) a.opt.stop_after_s = parse_duration("--stop-after", a.stop_after);
   const RecordOptions rec{a.record_every, a.record_worlds, IR2L_GIT_REVISION};
   a.opt.observer_factory = [rec](const std::string&) { return std::make_unique<RunRecorder>(rec); };
+  stop_on_interrupt();
   rl::PipelineReport rep;
   if (a.mpi) {
 #if IR2L_HAVE_MPI

@@ -8,6 +8,7 @@
 
 #include "git_revision.h"  // generated at build time (cmake/GitRevision.cmake)
 #include "apps/commands.h"
+#include "apps/interrupt.h"
 #include "apps/run_recorder.h"
 #include "common/text_file.h"
 #include "rl/trainer.h"
@@ -75,6 +76,7 @@ void run_train(const TrainArgs& args) {
     opt.deadline = std::chrono::steady_clock::now() +
                    std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                        std::chrono::duration<double>(parse_duration("--stop-after", args.stop_after)));
+  stop_on_interrupt();
   const rl::TrainResult r = rl::train(cfg, opt);
   if (r.stopped) std::exit(kExitStopped);
   std::printf(

@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "common/atomic_file.h"
+#include "rl/stop_request.h"
 #include "rl/trainer.h"
 
 namespace ir2l::rl {
@@ -66,8 +67,8 @@ bool train_or_resume(const TrainConfig& cfg, const std::string& dir, const std::
   namespace fs = std::filesystem;
   const fs::path d(dir);
   if (fs::exists(d / "final_eval.json")) return true;
-  if (std::chrono::steady_clock::now() >= deadline) {
-    std::printf("[%s] not started: past the time limit\n", label.c_str());
+  if (stop_requested() || std::chrono::steady_clock::now() >= deadline) {
+    std::printf("[%s] not started: %s\n", label.c_str(), stop_requested() ? "interrupted" : "past the time limit");
     std::fflush(stdout);
     return false;
   }

@@ -25,9 +25,9 @@ struct PoolJob {
 void run_job_pool(std::vector<PoolJob>& jobs, int workers, const std::string& what);
 
 // A run folder is reused when finished (final_eval.json), resumed from its checkpoint when
-// interrupted, else trained fresh. Returns true when it was reused. Past `deadline` an unfinished
-// run is not started, and a running one stops after the update that crosses it (TrainOptions::deadline):
-// the folder is then left unfinished, to be resumed.
+// interrupted, else trained fresh. Returns true when it was reused. Past `deadline` or after a stop
+// request (rl/stop_request.h) an unfinished run is not started, and a running one stops after the
+// update that crosses it (TrainOptions::deadline): the folder is then left unfinished, to be resumed.
 // A folder whose progress.csv records updates but that has neither final_eval.json nor checkpoint.bin
 // (say, copied without its checkpoint) is refused (common/atomic_file.h's OutputError naming the
 // missing checkpoint) instead of trained again over the recorded files: the caller removes it to

@@ -10,6 +10,7 @@
 #include "rl/job_pool.h"
 #include "rl/overall_progress.h"
 #include "rl/pipeline_internal.h"
+#include "rl/stop_request.h"
 #include "rl/trainer.h"
 
 namespace ir2l::rl {
@@ -220,13 +221,16 @@ PipelineReport PipelineSession::finish() {
   std::fflush(stdout);
   for (const RunJob& j : s.jobs) {
     rep.runs.push_back({j.name, j.dir, j.method, j.target, j.seed, j.selector, finished(j)});
-    if (j.selected && !finished(j) && s.opt.stop_after_s > 0) rep.stopped = true;
+    if (j.selected && !finished(j) && (s.opt.stop_after_s > 0 || stop_requested())) rep.stopped = true;
   }
   if (rep.stopped) {
-    std::printf(
-        "pipeline: stopped at the time limit (--stop-after %g s); continue with --resume (and the same "
-        "--only / --shard)\n",
-        s.opt.stop_after_s);
+    if (stop_requested())
+      std::printf("pipeline: stopped on an interrupt; continue with --resume (and the same --only / --shard)\n");
+    else
+      std::printf(
+          "pipeline: stopped at the time limit (--stop-after %g s); continue with --resume (and the same "
+          "--only / --shard)\n",
+          s.opt.stop_after_s);
     std::fflush(stdout);
   }
   return rep;

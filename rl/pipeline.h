@@ -68,7 +68,7 @@ struct PipelineReport {
   std::vector<PipelineRun> runs;  // every run of the experiment
   int selected = 0, trained = 0;  // runs this invocation was asked for / trained
   bool complete = false;          // every run finished: summary.json is up to date
-  bool stopped = false;           // stop_after_s ran out before every selected run was finished
+  bool stopped = false;           // stop_after_s ran out, or a stop request came, before every selected run finished
   std::string summary_path;       // "" while incomplete
 };
 

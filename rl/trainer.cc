@@ -17,6 +17,7 @@
 #include "rl/progress_log.h"
 #include "rl/rollout.h"
 #include "rl/seeding.h"
+#include "rl/stop_request.h"
 
 namespace ir2l::rl {
 namespace fs = std::filesystem;
@@ -322,9 +323,10 @@ TrainResult train(TrainConfig cfg, const TrainOptions& opt) {
           ev.mean_cost(), r.roll.collisions, state.counters.collisions);
       std::fflush(stdout);
     }
-    if (u < cfg.updates && Clock::now() >= opt.deadline) {
-      std::printf("[%s] stopped at the time limit after update %d/%d (checkpoint %s); continue with --resume\n",
-                  label.c_str(), u, cfg.updates, ckpt.c_str());
+    const bool interrupted = stop_requested();
+    if (u < cfg.updates && (interrupted || Clock::now() >= opt.deadline)) {
+      std::printf("[%s] stopped %s after update %d/%d (checkpoint %s); continue with --resume\n", label.c_str(),
+                  interrupted ? "on an interrupt" : "at the time limit", u, cfg.updates, ckpt.c_str());
       std::fflush(stdout);
       TrainResult stopped;
       stopped.counters = state.counters;

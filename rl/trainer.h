@@ -40,14 +40,14 @@ struct TrainOptions {
   TrainObserver* observer = nullptr;  // optional; must outlive train()
   // a time limit: the first update that ends past it is the last (its checkpoint written); the run
   // then stops unfinished (no final evaluation, TrainResult::stopped) and --resume continues it with
-  // the results of an uninterrupted run
+  // the results of an uninterrupted run. A stop request (rl/stop_request.h) does the same at once.
   std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
 };
 
 struct TrainResult {
   EvalResult final_eval;  // empty when stopped
   RunCounters counters;
-  bool stopped = false;  // stopped at TrainOptions::deadline before its last update
+  bool stopped = false;  // stopped at TrainOptions::deadline or on a stop request before its last update
 };
 
 // the agent a config starts from: fresh networks, or the checkpoints it names (checked)

@@ -139,6 +139,45 @@ TEST_F(PipelineCli, StopAfterExits3AndResumeFinishes) {
   EXPECT_TRUE(fs::exists(path("t/final_eval.json")));
 }
 
+TEST_F(PipelineCli, SigtermStopsAfterTheUpdateInProgressAndExits3) {
+  // `command` in the background; once its log shows the first update, SIGTERM; the exit code into code.txt
+  const auto terminate_after_first_update = [this](const std::string& command) {
+    std::ofstream(path("term.sh")) << command << " >" << path("log.txt") << " 2>" << path("err.txt") << " &\n"
+                                   << "pid=$!\n"
+                                   << "i=0; while [ $i -lt 2400 ] && ! grep -q 'update 1/' " << path("log.txt")
+                                   << "; do sleep 0.05; i=$((i + 1)); done\n"
+                                   << "kill -TERM $pid; wait $pid; echo $? >" << path("code.txt") << "\n";
+    const Result r = run_shell("sh " + path("term.sh"));
+    EXPECT_EQ(r.code, 0) << r.err;
+    return std::stoi(slurp(path("code.txt")));
+  };
+  const std::string ir2l = IR2L_BINARY;
+  const std::string train = ir2l +
+                            " train --threads 1 --set worlds=2 --set episode_steps=100 --set steps_per_update=100 "
+                            "--set updates=100000 --set network.hidden_width=8 --set final_eval_episodes=1 "
+                            "--set status_every=1 --out " +
+                            path("t");
+  EXPECT_EQ(terminate_after_first_update(train), 3) << slurp(path("err.txt"));
+  EXPECT_NE(slurp(path("log.txt")).find("stopped on an interrupt after update"), std::string::npos)
+      << slurp(path("log.txt"));
+  EXPECT_NE(slurp(path("err.txt")).find("interrupted: stopping after the update in progress"), std::string::npos)
+      << slurp(path("err.txt"));
+  EXPECT_TRUE(fs::exists(path("t/checkpoint.bin")));
+  EXPECT_FALSE(fs::exists(path("t/final_eval.json")));
+  Result r = run_shell(train + " --resume --stop-after 1e-6");  // it continues
+  EXPECT_EQ(r.code, 3) << r.err;
+  EXPECT_NE(r.out.find("resuming after update "), std::string::npos) << r.out;
+  // the pipeline: the run in progress stops, none starts, no summary
+  const std::string pipeline = ir2l + " pipeline --preset " + path("micro.toml") + " --out " + path("p") +
+                               " --no-plots --set common.status_every=1 --set phase1.updates=100000";
+  EXPECT_EQ(terminate_after_first_update(pipeline), 3) << slurp(path("err.txt"));
+  EXPECT_NE(slurp(path("log.txt")).find("pipeline: stopped on an interrupt"), std::string::npos)
+      << slurp(path("log.txt"));
+  EXPECT_TRUE(fs::exists(path("p/phase1/checkpoint.bin")));
+  EXPECT_FALSE(fs::exists(path("p/phase2/progress.csv")));
+  EXPECT_FALSE(fs::exists(path("p/summary.json")));
+}
+
 TEST_F(PipelineCli, CheckpointInfoAndTheWeightsOnlyCopy) {
   // `ir2l eval --json` of a checkpoint without the file's name
   const auto eval_without_file = [this](const std::string& file) {

@@ -14,6 +14,8 @@
 
 #include "rl/checkpoint.h"
 #include "rl/composition.h"
+#include "rl/job_pool.h"
+#include "rl/stop_request.h"
 #include "sim/observation_layout.h"
 #include "test_util.h"
 
@@ -133,6 +135,58 @@ TEST(Trainer, StoppedAtTheTimeLimitResumesToTheSameRun) {
   load_checkpoint(full + "/checkpoint.bin", a, sa);
   load_checkpoint(part + "/checkpoint.bin", b, sb);
   EXPECT_TRUE(same_params(*a.policy, *b.policy));
+  std::filesystem::remove_all(full);
+  std::filesystem::remove_all(part);
+}
+
+// asks for a stop (as Ctrl-C does, apps/interrupt.h) when update `at` is done
+class StopAt : public TrainObserver {
+ public:
+  explicit StopAt(int at) : at_(at) {}
+  void start(const std::string&, int) override {}
+  RolloutObserver* rollout_observer(int) override { return nullptr; }
+  void update_done(int update, const std::vector<double>&) override {
+    if (update == at_) request_stop();
+  }
+
+ private:
+  int at_;
+};
+
+TEST(Trainer, AStopRequestEndsTheRunAfterItsUpdateAndResumesToTheSameRun) {
+  struct Clear {
+    ~Clear() { clear_stop_request(); }  // whatever happens below, the other tests run without it
+  } clear;
+  TrainConfig c = test::tiny_config();
+  c.updates = 3;
+  const std::string full = test::temp_dir("stop_full"), part = test::temp_dir("stop_part");
+  TrainOptions o1;
+  o1.out_dir = full;
+  const TrainResult whole = train(c, o1);
+  StopAt stop_at_2(2);
+  TrainOptions o2;
+  o2.out_dir = part;
+  o2.observer = &stop_at_2;
+  const TrainResult first = train(c, o2);
+  EXPECT_TRUE(stop_requested());
+  EXPECT_TRUE(first.stopped);
+  EXPECT_EQ(first.counters.update, 2);
+  EXPECT_TRUE(std::filesystem::exists(part + "/checkpoint.bin"));
+  EXPECT_FALSE(std::filesystem::exists(part + "/final_eval.json"));
+  // while the request stands, the job pool starts no run
+  const std::string other = test::temp_dir("stop_other");
+  std::filesystem::remove_all(other);
+  EXPECT_FALSE(train_or_resume(c, other, "other", "test"));
+  EXPECT_FALSE(std::filesystem::exists(other));
+  clear_stop_request();
+  TrainOptions o3;
+  o3.out_dir = part;
+  o3.resume = true;
+  const TrainResult rest = train(c, o3);
+  EXPECT_FALSE(rest.stopped);
+  EXPECT_EQ(rest.final_eval.returns, whole.final_eval.returns);
+  EXPECT_EQ(rest.final_eval.costs, whole.final_eval.costs);
+  EXPECT_EQ(rest.counters.collisions, whole.counters.collisions);
   std::filesystem::remove_all(full);
   std::filesystem::remove_all(part);
 }
