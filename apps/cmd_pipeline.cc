@@ -36,7 +36,8 @@ void run(PipelineArgs& a) {
   if (!a.stop_after.empty()) a.opt.stop_after_s = parse_duration("--stop-after", a.stop_after);
   const RecordOptions rec{a.record_every, a.record_worlds, IR2L_GIT_REVISION};
   a.opt.observer_factory = [rec](const std::string&) { return std::make_unique<RunRecorder>(rec); };
-  stop_on_interrupt();
+  // under mpirun the ranks keep the default action: mpirun ends them with SIGTERM when one fails
+  if (!a.mpi) stop_on_interrupt();
   rl::PipelineReport rep;
   if (a.mpi) {
 #if IR2L_HAVE_MPI
