@@ -142,9 +142,11 @@ TEST_F(PipelineCli, StopAfterExits3AndResumeFinishes) {
 TEST_F(PipelineCli, SigtermStopsAfterTheUpdateInProgressAndExits3) {
   // `command` in the background; once its log shows the first update, SIGTERM; the exit code into code.txt
   const auto terminate_after_first_update = [this](const std::string& command) {
-    std::ofstream(path("term.sh")) << command << " >" << path("log.txt") << " 2>" << path("err.txt") << " &\n"
+    // (the log of an earlier call removed first: the background job may truncate it after the first grep)
+    std::ofstream(path("term.sh")) << "rm -f " << path("log.txt") << "\n"
+                                   << command << " >" << path("log.txt") << " 2>" << path("err.txt") << " &\n"
                                    << "pid=$!\n"
-                                   << "i=0; while [ $i -lt 2400 ] && ! grep -q 'update 1/' " << path("log.txt")
+                                   << "i=0; while [ $i -lt 2400 ] && ! grep -qs 'update 1/' " << path("log.txt")
                                    << "; do sleep 0.05; i=$((i + 1)); done\n"
                                    << "kill -TERM $pid; wait $pid; echo $? >" << path("code.txt") << "\n";
     const Result r = run_shell("sh " + path("term.sh"));
