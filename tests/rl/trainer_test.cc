@@ -100,6 +100,18 @@ TEST(Trainer, ResumeIsBitIdentical) {
   std::filesystem::remove_all(part);
 }
 
+// resumes the stopped run in `part` to its end: the figures of the uninterrupted run `whole`
+void expect_resumed_to(const TrainConfig& c, const std::string& part, const TrainResult& whole) {
+  TrainOptions o;
+  o.out_dir = part;
+  o.resume = true;
+  const TrainResult rest = train(c, o);
+  EXPECT_FALSE(rest.stopped);
+  EXPECT_EQ(rest.final_eval.returns, whole.final_eval.returns);
+  EXPECT_EQ(rest.final_eval.costs, whole.final_eval.costs);
+  EXPECT_EQ(rest.counters.collisions, whole.counters.collisions);
+}
+
 TEST(Trainer, StoppedAtTheTimeLimitResumesToTheSameRun) {
   TrainConfig c = test::tiny_config();
   c.updates = 3;
@@ -122,14 +134,7 @@ TEST(Trainer, StoppedAtTheTimeLimitResumesToTheSameRun) {
   const TrainResult second = train(c, o2);
   EXPECT_TRUE(second.stopped);
   EXPECT_EQ(second.counters.update, 2);
-  TrainOptions o3;
-  o3.out_dir = part;
-  o3.resume = true;
-  const TrainResult rest = train(c, o3);
-  EXPECT_FALSE(rest.stopped);
-  EXPECT_EQ(rest.final_eval.returns, whole.final_eval.returns);
-  EXPECT_EQ(rest.final_eval.costs, whole.final_eval.costs);
-  EXPECT_EQ(rest.counters.collisions, whole.counters.collisions);
+  expect_resumed_to(c, part, whole);
   Agent a, b;
   RunState sa, sb;
   load_checkpoint(full + "/checkpoint.bin", a, sa);
@@ -179,14 +184,7 @@ TEST(Trainer, AStopRequestEndsTheRunAfterItsUpdateAndResumesToTheSameRun) {
   EXPECT_FALSE(train_or_resume(c, other, "other", "test"));
   EXPECT_FALSE(std::filesystem::exists(other));
   clear_stop_request();
-  TrainOptions o3;
-  o3.out_dir = part;
-  o3.resume = true;
-  const TrainResult rest = train(c, o3);
-  EXPECT_FALSE(rest.stopped);
-  EXPECT_EQ(rest.final_eval.returns, whole.final_eval.returns);
-  EXPECT_EQ(rest.final_eval.costs, whole.final_eval.costs);
-  EXPECT_EQ(rest.counters.collisions, whole.counters.collisions);
+  expect_resumed_to(c, part, whole);
   std::filesystem::remove_all(full);
   std::filesystem::remove_all(part);
 }
