@@ -83,3 +83,6 @@ if [ $collect_only = 0 ]; then
   echo "$(date -u +%Y-%m-%dT%H:%MZ),$cpu,$(nproc),$build,\"$stages\",$stop,$rc,$wall,\"$before\",\"$(updates_of "$work")\"" >> "$log"
   echo "piece.sh: exit $rc after ${wall}s; committable files in $run ($(du -sh "$run" | cut -f1))"
 fi
+
+# the pipeline's exit code: 0 its selection finished, 3 stopped at the limit (run the piece again)
+[ $collect_only = 1 ] || exit "$rc"
