@@ -67,8 +67,8 @@ bool train_or_resume(const TrainConfig& cfg, const std::string& dir, const std::
   namespace fs = std::filesystem;
   const fs::path d(dir);
   if (fs::exists(d / "final_eval.json")) return true;
-  if (stop_requested() || std::chrono::steady_clock::now() >= deadline) {
-    std::printf("[%s] not started: %s\n", label.c_str(), stop_requested() ? "interrupted" : "past the time limit");
+  if (const bool interrupted = stop_requested(); interrupted || std::chrono::steady_clock::now() >= deadline) {
+    std::printf("[%s] not started: %s\n", label.c_str(), interrupted ? "interrupted" : "past the time limit");
     std::fflush(stdout);
     return false;
   }
