@@ -13,6 +13,7 @@
 
 #include "git_revision.h"  // generated at build time (cmake/GitRevision.cmake)
 #include "apps/commands.h"
+#include "apps/interrupt.h"
 #include "io/h5.h"
 #include "rl/sweep.h"
 #if IR2L_HAVE_MPI
@@ -128,6 +129,7 @@ struct SweepArgs {
   rl::SweepOptions opt;
   std::vector<std::string> merge;
   std::string sweep_file;
+  std::string stop_after;  // "" none
   bool h5 = false;
   bool mpi = false;
 };
@@ -166,6 +168,10 @@ void add_sweep_command(CLI::App& app) {
   cmd->add_flag("--overwrite", o.overwrite,
                 "Delete the sweep folder in --out (same or another sweep, or a merge output) and start afresh");
   cmd->add_option("--shard", o.shard, "k/n: run only the k-th of n slices of the trial list (1-based)");
+  cmd->add_option("--stop-after", args->stop_after,
+                  "Time limit of this invocation (e.g. 2.5h, 90m, 3600s): past it no job starts, and running ones "
+                  "stop after their current update with a checkpoint (exit code 3); the same command again "
+                  "continues with the results of an uninterrupted sweep");
   cmd->add_option("--merge", args->merge, "Shard folders of one sweep to combine into --out")->expected(1, -1);
   cmd->add_flag("--h5", args->h5,
                 "Also write DIR/sweep.h5: the table and every trial's learning curves (docs/SWEEPS.md)");
@@ -199,6 +205,10 @@ void add_sweep_command(CLI::App& app) {
           throw std::invalid_argument(std::string("--mpi cannot be combined with ") +
                                       (args->merge.empty() ? "--shard" : "--merge") +
                                       " (the work queue runs the whole trial list into one folder)");
+        if (!args->stop_after.empty())
+          throw std::invalid_argument(
+              "--mpi cannot be combined with --stop-after (the queue runs every job to its end; the same "
+              "command continues a killed queue from each run's last checkpoint)");
         load_file();
         if (args->opt.preset.empty()) throw std::invalid_argument("--preset is required");
       } catch (const std::exception& e) {
@@ -221,8 +231,11 @@ void add_sweep_command(CLI::App& app) {
         return;
       }
       if (args->opt.preset.empty()) throw std::invalid_argument("--preset is required (or --merge DIR...)");
-      rl::run_sweep(args->opt);
+      if (!args->stop_after.empty()) args->opt.stop_after_s = parse_duration("--stop-after", args->stop_after);
+      stop_on_interrupt();  // not under --mpi (above): mpirun ends the ranks with SIGTERM when one fails
+      const rl::SweepReport rep = rl::run_sweep(args->opt);
       if (args->h5) write_sweep_h5(args->opt.out_dir);
+      if (rep.stopped) std::exit(kExitStopped);
     });
   });
 }

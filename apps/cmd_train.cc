@@ -78,7 +78,10 @@ void run_train(const TrainArgs& args) {
                        std::chrono::duration<double>(parse_duration("--stop-after", args.stop_after)));
   stop_on_interrupt();
   const rl::TrainResult r = rl::train(cfg, opt);
-  if (r.stopped) std::exit(kExitStopped);
+  if (r.stopped) {
+    std::printf("train: continue with --resume (the same --out and config)\n");
+    std::exit(kExitStopped);
+  }
   std::printf(
       "final evaluation over %zu episodes: mean return %.4g, median %.4g, mean cost %.4g; training collisions %.0f\n",
       r.final_eval.returns.size(), r.final_eval.mean_return(), rl::quantile(r.final_eval.returns, 0.5),

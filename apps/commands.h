@@ -28,7 +28,7 @@ int exit_code_of(const std::exception& e);
 // the --help footer of every command
 extern const char* const kExitCodes;
 
-// exit code of a train / pipeline stopped at its --stop-after limit or on an interrupt (resumable)
+// exit code of a train / pipeline / sweep stopped at its --stop-after limit or on an interrupt (resumable)
 constexpr int kExitStopped = 3;
 // seconds of a duration flag: "3600", "3600s", "90m", "2.5h"; std::invalid_argument naming the flag
 double parse_duration(const std::string& flag, const std::string& text);

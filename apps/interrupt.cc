@@ -14,8 +14,8 @@ void on_interrupt(int) {
   rl::request_stop();
   // write(2) is async-signal-safe, printf is not
   static const char kMessage[] =
-      "\nir2l: interrupted: stopping after the update in progress (continue with --resume); interrupt again to "
-      "stop at once\n";
+      "\nir2l: interrupted: stopping after the update in progress (the closing line says how to continue); interrupt "
+      "again to stop at once\n";
   const ssize_t written = ::write(STDERR_FILENO, kMessage, sizeof kMessage - 1);
   (void)written;
 }

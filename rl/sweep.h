@@ -11,7 +11,8 @@
 // A trial = Phase 2 with the trial's settings (and seed) from DIR/phase1/best.bin, then IR²L
 // transfer to Task Buttons with that instinct. Every setting is checked (apply_setting + validate
 // on a scratch config) before anything is written. Running the same sweep again skips finished
-// trials and redoes unfinished ones; a DIR holding another sweep is refused untouched. A grid key
+// trials and continues unfinished ones from their last checkpoint (a trial folder that has none to
+// continue from is redone); a DIR holding another sweep is refused untouched. A grid key
 // that Phase 2 never reads (hazard_penalty, instinct.deterministic_instinct) goes to the trial's
 // transfer run instead.
 //
@@ -22,12 +23,15 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <utility>
 #include <vector>
 
 namespace ir2l::rl {
+
+class TrainObserver;  // rl/trainer.h
 
 struct SweepOptions {
   std::string preset;               // name (data/experiments/NAME.toml) or file
@@ -38,11 +42,14 @@ struct SweepOptions {
   int seeds = 1;                    // trial seeds 1..seeds
   std::string target = "buttons";   // the transfer task of every trial and baseline: buttons | push
   std::string out_dir;
-  int jobs = 0;            // worker threads; 0: cores / threads per trial
-  int threads = 0;         // the cores to use in all (jobs x threads per trial); 0: all
-  bool overwrite = false;  // delete a sweep folder in DIR (same or another sweep) and start afresh
-  std::string shard;       // "k/n": the k-th slice (1-based) of the trial list; "" = all
-  int max_trials = -1;     // tests: start at most this many trials, then stop (a simulated kill)
+  int jobs = 0;             // worker threads; 0: cores / threads per trial
+  int threads = 0;          // the cores to use in all (jobs x threads per trial); 0: all
+  bool overwrite = false;   // delete a sweep folder in DIR (same or another sweep) and start afresh
+  std::string shard;        // "k/n": the k-th slice (1-based) of the trial list; "" = all
+  int max_trials = -1;      // tests: start at most this many trials, then stop (a simulated kill)
+  double stop_after_s = 0;  // > 0: past it no job starts and running ones stop after their update
+  // optional: an observer for each run trained (not one reused), made with the run's folder
+  std::function<std::unique_ptr<TrainObserver>(const std::string& run_dir)> observer_factory;
   std::string git_revision = "unknown";
   bool quiet = false;
 };
@@ -51,6 +58,7 @@ struct SweepReport {
   int trials_total = 0;    // in this shard
   int trials_run = 0;      // trained in this invocation
   int trials_skipped = 0;  // already finished (marker present)
+  bool stopped = false;    // stop_after_s ran out, or a stop request came, before every job finished
   std::string csv_path;
 };
 
@@ -95,10 +103,14 @@ class SweepSession {
     bool after_phase1 = false;  // a trial
   };
   const std::vector<Job>& jobs() const;  // after prepare: Phase 1, the baselines, the pending trials
-  // runs one job: Phase 1 or a baseline reused / resumed / trained; a trial redone from scratch, its
-  // marker (trial.json) written last, atomically. Throws on failure. Needs no prepare(). Returns
-  // true when the job was a finished run reused as it was.
+  // runs one job: Phase 1 or a baseline reused / resumed / trained; a trial's Phase 2 and transfer
+  // run resumed from their checkpoints or trained (a trial folder without a checkpoint to continue
+  // is redone from scratch), its marker (trial.json) written last, atomically. At the time limit
+  // (SweepOptions::stop_after_s) or on a stop request the job ends unfinished after the update in
+  // progress (job_finished is then false). Throws on failure. Needs no prepare(). Returns true
+  // when the job was a finished run reused as it was.
   bool run_job(const std::string& name) const;
+  bool job_finished(const std::string& name) const;  // final_eval.json; a trial: its marker
   // the env samples the job trains (updates x worlds x steps per update, Phase 2 + transfer for a
   // trial): the weights of the overall ETA
   double job_samples(const std::string& name) const;
@@ -106,7 +118,7 @@ class SweepSession {
   // rewritten and its line printed
   void job_done(const std::string& name);
   void write_table();    // sweep.csv from the run folders (atomically); thread-safe
-  SweepReport finish();  // the last table and the closing line
+  SweepReport finish();  // the last table and the closing line (or how to continue a stopped sweep)
 
  private:
   struct Impl;

@@ -11,6 +11,7 @@
 #include "common/atomic_file.h"
 #include "rl/job_pool.h"
 #include "rl/overall_progress.h"
+#include "rl/stop_request.h"
 #include "rl/sweep_internal.h"
 #include "rl/trainer.h"
 
@@ -18,10 +19,9 @@ namespace ir2l::rl {
 namespace {
 using namespace sweep_detail;
 
-// a shared stage (phase1, baseline): reused when finished, resumed from its checkpoint, else fresh
-bool run_stage(const TrainConfig& cfg, const fs::path& dir, const std::string& label, const std::string& git) {
-  return train_or_resume(cfg, dir.string(), label, git);
-}
+bool finished_run(const fs::path& dir) { return fs::exists(dir / "final_eval.json"); }
+// a trial's run folder that can go on: finished, or stopped with its checkpoint
+bool continuable(const fs::path& dir) { return finished_run(dir) || fs::exists(dir / "checkpoint.bin"); }
 
 }  // namespace
 
@@ -33,6 +33,7 @@ struct SweepSession::Impl {
   Spec spec;
   fs::path out;
   std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
+  std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
   std::vector<SweepTrial> mine;  // this shard's trials
   int tpt = 1;
   std::vector<Job> jobs;
@@ -52,8 +53,12 @@ SweepSession::SweepSession(const SweepOptions& opt) {
   if (opt.preset.empty()) throw ConfigError("--preset is required");
   int shard_k = 1, shard_n = 1;
   if (!opt.shard.empty()) std::tie(shard_k, shard_n) = parse_shard(opt.shard);
+  if (opt.stop_after_s < 0) throw ConfigError("--stop-after: expected a duration > 0");
   impl_ = std::make_unique<Impl>(opt);
   Impl& s = *impl_;
+  if (opt.stop_after_s > 0)
+    s.deadline = s.t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                            std::chrono::duration<double>(opt.stop_after_s));
   for (std::size_t i = 0; i < s.spec.trials.size(); ++i)
     if (static_cast<int>(i % static_cast<std::size_t>(shard_n)) == shard_k - 1) s.mine.push_back(s.spec.trials[i]);
   s.tpt = std::max({phase1_config(s.preset).threads, phase2_config(s.preset, s.out, s.spec.trials.front()).threads,
@@ -145,31 +150,34 @@ double SweepSession::job_samples(const std::string& name) const {
 
 bool SweepSession::run_job(const std::string& name) const {
   const Impl& s = *impl_;
-  const std::string& git = s.opt.git_revision;
-  if (name == "phase1") return run_stage(phase1_config(s.preset), s.out / "phase1", "phase1", git);
+  // a run: reused when finished, resumed from its checkpoint, else trained
+  const auto run = [&s](const TrainConfig& cfg, const fs::path& dir, const std::string& label) {
+    std::unique_ptr<TrainObserver> observer;
+    if (s.opt.observer_factory && !finished_run(dir)) observer = s.opt.observer_factory(dir.string());
+    return train_or_resume(cfg, dir.string(), label, s.opt.git_revision, observer.get(), s.deadline);
+  };
+  if (name == "phase1") return run(phase1_config(s.preset), s.out / "phase1", "phase1");
   const std::string base = "baseline/seed";
-  if (name.rfind(base, 0) == 0) {
-    const std::uint64_t k = std::stoull(name.substr(base.size()));
-    return run_stage(transfer_config(s.preset, k, "", s.opt.target), s.out / name, name, git);
-  }
+  if (name.rfind(base, 0) == 0)
+    return run(transfer_config(s.preset, std::stoull(name.substr(base.size())), "", s.opt.target), s.out / name, name);
   const SweepTrial* t = s.trial(name);
   if (!t) throw ConfigError("sweep: no job '" + name + "' in this sweep");
   const auto s0 = std::chrono::steady_clock::now();
-  const fs::path td = s.out / "trials" / name;
+  const fs::path td = s.out / "trials" / name, p2_dir = td / "phase2", tr_dir = td / "transfer";
   const TrainConfig c2 = phase2_config(s.preset, s.out, *t);
-  const TrainConfig ct = trial_transfer_config(s.preset, *t, (td / "phase2" / "checkpoint.bin").string(), s.opt.target);
-  fs::remove_all(td);  // an unfinished trial is redone from scratch
-  fs::create_directories(td);
-  TrainOptions o;
-  o.git_revision = git;
-  o.overwrite = true;
-  o.out_dir = (td / "phase2").string();
-  o.label = name + " phase2";
-  train(c2, o);
-  o.out_dir = (td / "transfer").string();
-  o.label = name + " transfer";
-  train(ct, o);
-  const EvalFigures tr = figures(td / "transfer"), p2 = figures(td / "phase2");
+  const TrainConfig ct = trial_transfer_config(s.preset, *t, (p2_dir / "checkpoint.bin").string(), s.opt.target);
+  // an unfinished trial goes on from the checkpoint of the run it stopped in; what cannot go on (a
+  // run killed before its first checkpoint, a transfer run whose Phase 2 is unfinished) is redone
+  if (!continuable(p2_dir)) {
+    fs::remove_all(td);
+  } else if (!finished_run(p2_dir) || !continuable(tr_dir)) {
+    fs::remove_all(tr_dir);
+  }
+  run(c2, p2_dir, name + " phase2");
+  if (!finished_run(p2_dir)) return false;  // stopped: no marker
+  run(ct, tr_dir, name + " transfer");
+  if (!finished_run(tr_dir)) return false;
+  const EvalFigures tr = figures(tr_dir), p2 = figures(p2_dir);
   json settings = json::object();
   for (const auto& [k, v] : t->settings) settings[k] = v;
   const json marker = {{"name", name},
@@ -182,9 +190,16 @@ bool SweepSession::run_job(const std::string& name) const {
                        {"phase2_training_collisions", p2.collisions},
                        {"phase2_eval_reward_median", p2.median},
                        {"wall_s", tr.wall + p2.wall},
-                       {"sweep_wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count()}};
+                       {"sweep_wall_s",  // this invocation's part of the trial
+                        std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count()}};
   write_atomic(td / "trial.json", marker.dump(2) + "\n");  // the marker: written last
   return false;
+}
+
+bool SweepSession::job_finished(const std::string& name) const {
+  const Impl& s = *impl_;
+  if (s.trial(name)) return fs::exists(s.out / "trials" / name / "trial.json");
+  return finished_run(s.out / name);  // phase1, baseline/seed<k>
 }
 
 void SweepSession::write_table() {
@@ -212,9 +227,14 @@ void SweepSession::job_done(const std::string& name) {
 SweepReport SweepSession::finish() {
   Impl& s = *impl_;
   write_table();  // baselines that finished after the last trial
-  if (!s.opt.quiet)
-    std::printf("sweep done in %.0f s: %s\n",
-                std::chrono::duration<double>(std::chrono::steady_clock::now() - s.t0).count(), s.rep.csv_path.c_str());
+  for (const Job& j : s.jobs) s.rep.stopped = s.rep.stopped || !job_finished(j.name);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - s.t0).count();
+  if (!s.opt.quiet && s.rep.stopped)
+    std::printf("sweep: stopped %s after %.0f s (%d of %d trials finished); run the same command again to continue\n",
+                stop_requested() ? "on an interrupt" : "at the time limit", wall,
+                s.rep.trials_skipped + s.rep.trials_run, s.rep.trials_total);
+  else if (!s.opt.quiet)
+    std::printf("sweep done in %.0f s: %s\n", wall, s.rep.csv_path.c_str());
   std::fflush(stdout);
   return s.rep;
 }
@@ -248,6 +268,7 @@ SweepReport run_sweep(const SweepOptions& opt) {
     pool.push_back({j.name, deps,
                     [&session, &progress, &opt, t0, index, name = j.name] {
                       const bool reused = session.run_job(name);
+                      if (!session.job_finished(name)) return;  // stopped (it said so)
                       session.job_done(name);
                       const double elapsed =
                           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -325,7 +325,7 @@ TrainResult train(TrainConfig cfg, const TrainOptions& opt) {
     }
     const bool interrupted = stop_requested();
     if (u < cfg.updates && (interrupted || Clock::now() >= opt.deadline)) {
-      std::printf("[%s] stopped %s after update %d/%d (checkpoint %s); continue with --resume\n", label.c_str(),
+      std::printf("[%s] stopped %s after update %d/%d (checkpoint %s)\n", label.c_str(),
                   interrupted ? "on an interrupt" : "at the time limit", u, cfg.updates, ckpt.c_str());
       std::fflush(stdout);
       TrainResult stopped;

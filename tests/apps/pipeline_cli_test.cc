@@ -178,6 +178,21 @@ TEST_F(PipelineCli, SigtermStopsAfterTheUpdateInProgressAndExits3) {
   EXPECT_TRUE(fs::exists(path("p/phase1/checkpoint.bin")));
   EXPECT_FALSE(fs::exists(path("p/phase2/progress.csv")));
   EXPECT_FALSE(fs::exists(path("p/summary.json")));
+  // the sweep: likewise, no trial starts; the same command continues (here: up to its time limit)
+  std::string preset = kMicro;
+  for (const auto& [from, to] : {std::pair<std::string, std::string>{"status_every = 0", "status_every = 1"},
+                                 {"[phase1]\nupdates = 1", "[phase1]\nupdates = 100000"}})
+    preset.replace(preset.find(from), from.size(), to);
+  std::ofstream(path("long_phase1.toml")) << preset;
+  const std::string sweep =
+      ir2l + " sweep --preset " + path("long_phase1.toml") + " --grid instinct.hazard_punishment=1 --out " + path("s");
+  EXPECT_EQ(terminate_after_first_update(sweep), 3) << slurp(path("err.txt"));
+  EXPECT_NE(slurp(path("log.txt")).find("sweep: stopped on an interrupt"), std::string::npos) << slurp(path("log.txt"));
+  EXPECT_TRUE(fs::exists(path("s/phase1/checkpoint.bin")));
+  EXPECT_FALSE(fs::exists(path("s/trials/instinct.hazard_punishment=1,seed=1/phase2")));
+  r = run_shell(sweep + " --stop-after 1e-6");
+  EXPECT_EQ(r.code, 3) << r.err;
+  EXPECT_NE(r.out.find("sweep: stopped at the time limit"), std::string::npos) << r.out;
 }
 
 TEST_F(PipelineCli, CheckpointInfoAndTheWeightsOnlyCopy) {

@@ -132,7 +132,8 @@ TEST_F(SweepCli, MpiFlagErrorsAreOneLineAndExit2) {
   for (const auto& [flags, needle] : std::vector<std::pair<std::string, std::string>>{
            {kSweep + " --mpi --shard 1/2 --out " + out.string(), "--mpi cannot be combined with --shard"},
            {"sweep --mpi --merge " + dir("plain").string() + " --out " + out.string(),
-            "--mpi cannot be combined with --merge"}}) {
+            "--mpi cannot be combined with --merge"},
+           {kSweep + " --mpi --stop-after 1h --out " + out.string(), "--mpi cannot be combined with --stop-after"}}) {
     const Result r = run(flags);
 #ifdef IR2L_MPIEXEC
     const std::string expected = needle;

@@ -1,6 +1,6 @@
 // ir2l sweep (rl/sweep.h) with the sweep-smoke preset: the table's contents against the trials' run
-// folders, resume after a simulated kill, sharding + merge, jobs run by another SweepSession (the MPI
-// work queue's contract), and bad input.
+// folders, resume after a simulated kill, pieces cut by a time limit or a stop request, sharding +
+// merge, jobs run by another SweepSession (the MPI work queue's contract), and bad input.
 #include "rl/sweep.h"
 
 #include <gtest/gtest.h>
@@ -16,7 +16,9 @@
 
 #include "common/atomic_file.h"
 #include "rl/evaluate.h"
+#include "rl/stop_request.h"
 #include "rl/train_config.h"
+#include "rl/trainer.h"
 #include "test_util.h"
 #include "tests/csv_table.h"
 
@@ -139,6 +141,77 @@ TEST_F(Sweep, ResumeSkipsFinishedTrialsAndRedoesUnfinishedOnes) {
   r = run_sweep(o);  // nothing left to do
   EXPECT_EQ(r.trials_run, 0);
   EXPECT_EQ(r.trials_skipped, 4);
+  fs::remove_all(dir);
+}
+
+// asks for a stop (as Ctrl-C does, apps/interrupt.h) after the first update of the run in `dir`
+class StopAfterFirstUpdate : public TrainObserver {
+ public:
+  void start(const std::string&, int) override {}
+  RolloutObserver* rollout_observer(int) override { return nullptr; }
+  void update_done(int update, const std::vector<double>&) override {
+    if (update == 1) request_stop();
+  }
+};
+
+// a sweep stopped on request (and at its time limit) part-way through a trial's Phase 2, then
+// through another trial's transfer run, continued twice: the plain table
+TEST_F(Sweep, StoppedTrialsContinueFromTheirCheckpointsToThePlainTable) {
+  struct Clear {
+    ~Clear() { clear_stop_request(); }  // whatever happens below, the other tests run without it
+  } clear;
+  const std::string dir = test::temp_dir("sweep_stopped");
+  SweepOptions o = smoke(dir);
+  o.jobs = 1;
+  const auto trials = sweep_trials(o);
+  const fs::path t1 = fs::path(dir) / "trials" / trials[1].name(), t2 = fs::path(dir) / "trials" / trials[2].name();
+  // before anything starts: nothing is trained, the sweep says it stopped
+  request_stop();
+  SweepReport r = run_sweep(o);
+  EXPECT_TRUE(r.stopped);
+  EXPECT_FALSE(fs::exists(fs::path(dir) / "phase1" / "progress.csv"));
+  clear_stop_request();
+  o.stop_after_s = 1e-9;  // past the time limit likewise
+  r = run_sweep(o);
+  EXPECT_TRUE(r.stopped);
+  EXPECT_FALSE(fs::exists(fs::path(dir) / "phase1" / "progress.csv"));
+  o.stop_after_s = 0;
+  // stop in the first update of the run in `stop_in`: the pieces
+  const auto stop_in = [&o](const fs::path& run) {
+    o.observer_factory = [run](const std::string& d) -> std::unique_ptr<TrainObserver> {
+      if (fs::path(d) == run) return std::make_unique<StopAfterFirstUpdate>();
+      return nullptr;
+    };
+  };
+  stop_in(t1 / "phase2");
+  r = run_sweep(o);
+  EXPECT_TRUE(r.stopped);
+  EXPECT_EQ(r.trials_run, 1);
+  EXPECT_TRUE(fs::exists(t1 / "phase2" / "checkpoint.bin"));
+  EXPECT_FALSE(fs::exists(t1 / "phase2" / "final_eval.json"));
+  EXPECT_FALSE(fs::exists(t1 / "trial.json"));
+  EXPECT_FALSE(fs::exists(t2));
+  EXPECT_EQ(parse_csv(slurp(fs::path(dir) / "sweep.csv")).size(), 2u);
+  const auto started = fs::last_write_time(t1 / "phase2" / "run.json");  // written when a run starts
+  clear_stop_request();
+  stop_in(t2 / "transfer");
+  r = run_sweep(o);
+  EXPECT_TRUE(r.stopped);
+  EXPECT_EQ(r.trials_run, 1);
+  EXPECT_EQ(r.trials_skipped, 1);
+  EXPECT_TRUE(fs::exists(t1 / "trial.json"));
+  EXPECT_EQ(fs::last_write_time(t1 / "phase2" / "run.json"), started);  // continued, not redone
+  EXPECT_TRUE(fs::exists(t2 / "phase2" / "final_eval.json"));
+  EXPECT_TRUE(fs::exists(t2 / "transfer" / "checkpoint.bin"));
+  EXPECT_FALSE(fs::exists(t2 / "trial.json"));
+  clear_stop_request();
+  o.observer_factory = nullptr;
+  r = run_sweep(o);
+  EXPECT_FALSE(r.stopped);
+  EXPECT_EQ(r.trials_run, 2);
+  EXPECT_EQ(r.trials_skipped, 2);
+  // every run a pure function of its config, resumed bit for bit
+  EXPECT_EQ(without_wall(slurp(fs::path(dir) / "sweep.csv")), without_wall(slurp(fs::path(*plain_) / "sweep.csv")));
   fs::remove_all(dir);
 }
 
