@@ -7,8 +7,10 @@
 #include <set>
 #include <thread>
 #include <tuple>
+#include <vector>
 
 #include "common/atomic_file.h"
+#include "common/dir_lock.h"
 #include "rl/job_pool.h"
 #include "rl/overall_progress.h"
 #include "rl/stop_request.h"
@@ -166,10 +168,20 @@ bool SweepSession::run_job(const std::string& name) const {
   const fs::path td = s.out / "trials" / name, p2_dir = td / "phase2", tr_dir = td / "transfer";
   const TrainConfig c2 = phase2_config(s.preset, s.out, *t);
   const TrainConfig ct = trial_transfer_config(s.preset, *t, (p2_dir / "checkpoint.bin").string(), s.opt.target);
+  // past the time limit or on a stop request a trial not begun is not started (train_or_resume says so)
+  if (!fs::exists(td) && (stop_requested() || std::chrono::steady_clock::now() >= s.deadline))
+    return run(c2, p2_dir, name + " phase2");
+  // one process per trial: another sweep in this folder must not clear it under this one
+  fs::create_directories(td);
+  DirLock lock;
+  if (!lock.try_lock(td.string()))
+    throw OutputError(td.string() + ": in use: another process is running this trial (one at a time)");
   // an unfinished trial goes on from the checkpoint of the run it stopped in; what cannot go on (a
   // run killed before its first checkpoint, a transfer run whose Phase 2 is unfinished) is redone
   if (!continuable(p2_dir)) {
-    fs::remove_all(td);
+    std::vector<fs::path> stale;
+    for (const fs::directory_entry& e : fs::directory_iterator(td)) stale.push_back(e.path());
+    for (const fs::path& p : stale) fs::remove_all(p);
   } else if (!finished_run(p2_dir) || !continuable(tr_dir)) {
     fs::remove_all(tr_dir);
   }

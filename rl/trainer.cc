@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/atomic_file.h"
+#include "common/dir_lock.h"
 #include "kernels/simd.h"
 #include "rl/checkpoint.h"
 #include "rl/composition.h"
@@ -183,6 +184,14 @@ TrainResult train(TrainConfig cfg, const TrainOptions& opt) {
   const sim::TaskParams task = resolve_task_params(cfg);
   const fs::path dir(opt.out_dir);
   const std::string ckpt = (dir / "checkpoint.bin").string(), best = (dir / "best.bin").string();
+  // one process per run folder (a second pipeline, sweep or train on it would write over this one's
+  // files): before the folder is read, or for a new one before it is written
+  DirLock lock;
+  const auto lock_folder = [&] {
+    if (!lock.held() && !lock.try_lock(opt.out_dir))
+      throw OutputError(opt.out_dir + ": in use: another process is training this run (one at a time)");
+  };
+  lock_folder();
 
   // everything is checked before the folder is touched
   Agent agent;
@@ -226,6 +235,7 @@ TrainResult train(TrainConfig cfg, const TrainOptions& opt) {
       throw CheckpointError(ckpt + ": optimizer state does not match the cost critic");
   }
   fs::create_directories(dir);
+  lock_folder();
   omp_set_num_threads(cfg.threads);
   if (!opt.resume) {
     write_text((dir / "config.toml").string(), state.config_text);

@@ -1,14 +1,18 @@
 // Bad input: unknown keys, out-of-range values, corrupt / truncated / mismatched checkpoints, an
-// existing output folder. Each gives an error naming the key or file and leaves no run folder.
+// existing output folder, a run folder another process is training. Each gives an error naming the
+// key or file and leaves no run folder (or the one there untouched).
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 
 #include "common/atomic_file.h"
+#include "common/dir_lock.h"
 #include "rl/checkpoint.h"
 #include "rl/trainer.h"
 #include "test_util.h"
+#include "tests/csv_table.h"
 
 namespace ir2l::rl {
 namespace {
@@ -155,6 +159,35 @@ TEST(BadInput, ExistingOutputFolderNeedsOverwrite) {
   EXPECT_TRUE(std::filesystem::exists(other + "/thesis.tex"));
   std::filesystem::remove_all(other);
   std::filesystem::remove_all(test::temp_dir("existing"));
+}
+
+// a second process on one run folder (two pipelines or sweeps over one folder) would write over
+// the first one's files: refused before the folder is read or written, whatever the options
+TEST(BadInput, ARunFolderInUseIsRefusedUntouched) {
+  TrainConfig c = test::tiny_config();
+  c.updates = 2;
+  TrainOptions o;
+  o.out_dir = test::temp_dir("in_use");
+  o.deadline = std::chrono::steady_clock::now();  // stopped after update 1: resumable
+  train(c, o);
+  const std::string progress = ir2l::testing::slurp(o.out_dir + "/progress.csv");
+  DirLock other;  // the other process's hold
+  ASSERT_TRUE(other.try_lock(o.out_dir));
+  ASSERT_TRUE(other.held());
+  o.deadline = std::chrono::steady_clock::time_point::max();
+  for (const bool resume : {true, false}) {
+    o.resume = resume;
+    o.overwrite = !resume;
+    EXPECT_NE(error_of<OutputError>([&] { train(c, o); }).find("in_use: in use: another process is training this run"),
+              std::string::npos);
+    EXPECT_EQ(ir2l::testing::slurp(o.out_dir + "/progress.csv"), progress);
+    EXPECT_FALSE(std::filesystem::exists(o.out_dir + "/final_eval.json"));
+  }
+  other.release();
+  o.resume = true;
+  o.overwrite = false;
+  EXPECT_FALSE(train(c, o).stopped);  // the lock goes with its holder
+  std::filesystem::remove_all(o.out_dir);
 }
 
 }  // namespace

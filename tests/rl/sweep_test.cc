@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "common/atomic_file.h"
+#include "common/dir_lock.h"
 #include "rl/evaluate.h"
 #include "rl/stop_request.h"
 #include "rl/train_config.h"
@@ -155,7 +156,8 @@ class StopAfterFirstUpdate : public TrainObserver {
 };
 
 // a sweep stopped on request (and at its time limit) part-way through a trial's Phase 2, then
-// through another trial's transfer run, continued twice: the plain table
+// through another trial's transfer run, continued twice: the plain table; a trial that another
+// process holds is refused untouched
 TEST_F(Sweep, StoppedTrialsContinueFromTheirCheckpointsToThePlainTable) {
   struct Clear {
     ~Clear() { clear_stop_request(); }  // whatever happens below, the other tests run without it
@@ -170,6 +172,7 @@ TEST_F(Sweep, StoppedTrialsContinueFromTheirCheckpointsToThePlainTable) {
   SweepReport r = run_sweep(o);
   EXPECT_TRUE(r.stopped);
   EXPECT_FALSE(fs::exists(fs::path(dir) / "phase1" / "progress.csv"));
+  EXPECT_TRUE(fs::is_empty(fs::path(dir) / "trials"));
   clear_stop_request();
   o.stop_after_s = 1e-9;  // past the time limit likewise
   r = run_sweep(o);
@@ -194,6 +197,15 @@ TEST_F(Sweep, StoppedTrialsContinueFromTheirCheckpointsToThePlainTable) {
   EXPECT_EQ(parse_csv(slurp(fs::path(dir) / "sweep.csv")).size(), 2u);
   const auto started = fs::last_write_time(t1 / "phase2" / "run.json");  // written when a run starts
   clear_stop_request();
+  {  // another process running that trial: refused, the trial untouched
+    DirLock other;
+    ASSERT_TRUE(other.try_lock(t1.string()));
+    ASSERT_TRUE(other.held());
+    o.observer_factory = nullptr;
+    EXPECT_THROW(run_sweep(o), std::runtime_error);
+    EXPECT_EQ(fs::last_write_time(t1 / "phase2" / "run.json"), started);
+    EXPECT_FALSE(fs::exists(t1 / "phase2" / "final_eval.json"));
+  }
   stop_in(t2 / "transfer");
   r = run_sweep(o);
   EXPECT_TRUE(r.stopped);
