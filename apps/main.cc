@@ -20,9 +20,8 @@ namespace ir2l::apps {
 const char* const kExitCodes =
     "Exit codes: 0 done; 2 bad input or usage (one line on stderr names the problem and where: a flag, a file, "
     "a key); 1 a failure while running (e.g. a training run that diverged or failed); 3 (train, pipeline, sweep) "
-    "stopped "
-    "at the --stop-after time limit or on Ctrl-C / SIGTERM (after the update in progress; a second one stops at "
-    "once), continue with --resume (sweep: the same command again).";
+    "stopped at the --stop-after time limit or on Ctrl-C / SIGTERM (after the update in progress; a second one "
+    "stops at once), continue with --resume (sweep: the same command again).";
 
 int exit_code_of(const std::exception& e) {
   if (dynamic_cast<const std::invalid_argument*>(&e) || dynamic_cast<const rl::ConfigError*>(&e) ||
