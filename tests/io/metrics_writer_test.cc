@@ -111,9 +111,10 @@ TEST(MetricsCrash, KilledWriterLeavesEveryReportedRow) {
     ASSERT_GE(child.pid, 0);
     const pid_t pid = child.pid;
     int64_t reported = 0;
-    for (int k = 0; k < 30; ++k)
-      ASSERT_EQ(::read(child.read_fd, &reported, sizeof reported), static_cast<ssize_t>(sizeof reported))
-          << "child ended";
+    for (int k = 0; k < 30; ++k) {
+      const std::string failed = testing::read_report(child, &reported);
+      ASSERT_TRUE(failed.empty()) << failed;
+    }
     if (delay_us > 0) ::usleep(static_cast<useconds_t>(delay_us));
     ::kill(pid, SIGKILL);
     int status = 0;

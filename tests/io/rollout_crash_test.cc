@@ -53,8 +53,8 @@ void kill_and_check(int delay_us) {
   // wait for 25 flushes (75 batch steps: several episodes of 20 steps), then kill mid-run
   int64_t committed = 0;
   for (int k = 0; k < 25; ++k) {
-    ASSERT_EQ(::read(child.read_fd, &committed, sizeof committed), static_cast<ssize_t>(sizeof committed))
-        << "the child ended early";
+    const std::string failed = testing::read_report(child, &committed);
+    ASSERT_TRUE(failed.empty()) << failed;
   }
   if (delay_us > 0) ::usleep(static_cast<useconds_t>(delay_us));
   ::kill(pid, SIGKILL);

@@ -1,11 +1,17 @@
 // Helpers of the rollout file tests: a small random-policy rollout recorded with RolloutWriter.
 #pragma once
 
+#include <poll.h>
+#include <signal.h>
 #include <sys/types.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <cerrno>
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <string>
 
@@ -46,6 +52,36 @@ inline TestChild spawn_test_child(const char* filter, const char* fd_var, const 
     return {};
   }
   return {pid, fds[0]};
+}
+
+// the child's next progress report into *value, waiting at most `timeout_s`: "" when it came, else
+// what went wrong: the child ended, or it reported nothing in time; then it is killed, and the
+// message says where each of its threads waited (/proc/PID/task/TID: wchan, syscall, the top of
+// the kernel stack where readable), so that a hang is a quick failure that can be read
+inline std::string read_report(const TestChild& child, int64_t* value, int timeout_s = 120) {
+  pollfd p{child.read_fd, POLLIN, 0};
+  int ready = 0;
+  do {
+    ready = ::poll(&p, 1, timeout_s * 1000);
+  } while (ready < 0 && errno == EINTR);
+  if (ready == 1) {
+    if (::read(child.read_fd, value, sizeof *value) == static_cast<ssize_t>(sizeof *value)) return "";
+    return "the child ended early";
+  }
+  const auto lines = [](const std::filesystem::path& f, int n) {
+    std::ifstream in(f);
+    std::string out, line;
+    for (int k = 0; k < n && std::getline(in, line); ++k) out += (k ? " | " : "") + line;
+    return out.empty() ? std::string("?") : out;
+  };
+  std::string where = "the child reported nothing for " + std::to_string(timeout_s) + " s; its threads:";
+  std::error_code ec;
+  for (const auto& t : std::filesystem::directory_iterator("/proc/" + std::to_string(child.pid) + "/task", ec))
+    where += " [" + t.path().filename().string() + ": wchan " + lines(t.path() / "wchan", 1) + ", syscall " +
+             lines(t.path() / "syscall", 1) + ", stack " + lines(t.path() / "stack", 4) + "]";
+  ::kill(child.pid, SIGKILL);
+  ::waitpid(child.pid, nullptr, 0);
+  return where;
 }
 
 inline bool have_h5py() { return std::system("/usr/bin/python3 -c 'import h5py' >/dev/null 2>&1") == 0; }
