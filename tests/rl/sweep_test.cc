@@ -1,6 +1,7 @@
 // ir2l sweep (rl/sweep.h) with the sweep-smoke preset: the table's contents against the trials' run
-// folders, resume after a simulated kill, pieces cut by a time limit or a stop request, sharding +
-// merge, jobs run by another SweepSession (the MPI work queue's contract), and bad input.
+// folders, resume after a simulated kill, trials stopped on request part-way and continued (and a
+// trial another process holds), sharding + merge, jobs run by another SweepSession (the MPI work
+// queue's contract), and bad input.
 #include "rl/sweep.h"
 
 #include <gtest/gtest.h>
