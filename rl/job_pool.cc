@@ -61,14 +61,18 @@ void run_job_pool(std::vector<PoolJob>& jobs, int workers, const std::string& wh
     if (!j.error.empty()) throw std::runtime_error(what + " " + j.name + " failed: " + j.error);
 }
 
+bool no_new_runs(std::chrono::steady_clock::time_point deadline) {
+  return stop_requested() || std::chrono::steady_clock::now() >= deadline;
+}
+
 bool train_or_resume(const TrainConfig& cfg, const std::string& dir, const std::string& label,
-                     const std::string& git_revision, TrainObserver* observer,
+                     const std::string& git_revision, const ObserverFactory& observer_factory,
                      std::chrono::steady_clock::time_point deadline) {
   namespace fs = std::filesystem;
   const fs::path d(dir);
   if (fs::exists(d / "final_eval.json")) return true;
-  if (const bool interrupted = stop_requested(); interrupted || std::chrono::steady_clock::now() >= deadline) {
-    std::printf("[%s] not started: %s\n", label.c_str(), interrupted ? "interrupted" : "past the time limit");
+  if (no_new_runs(deadline)) {
+    std::printf("[%s] not started: %s\n", label.c_str(), stop_requested() ? "interrupted" : "past the time limit");
     std::fflush(stdout);
     return false;
   }
@@ -81,7 +85,8 @@ bool train_or_resume(const TrainConfig& cfg, const std::string& dir, const std::
   o.label = label;
   o.resume = fs::exists(d / "checkpoint.bin");
   o.overwrite = !o.resume;
-  o.observer = observer;
+  const std::unique_ptr<TrainObserver> observer = observer_factory ? observer_factory(dir) : nullptr;
+  o.observer = observer.get();
   o.deadline = deadline;
   train(cfg, o);
   return false;

@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -31,11 +32,16 @@ void run_job_pool(std::vector<PoolJob>& jobs, int workers, const std::string& wh
 // A folder whose progress.csv records updates but that has neither final_eval.json nor checkpoint.bin
 // (say, copied without its checkpoint) is refused (common/atomic_file.h's OutputError naming the
 // missing checkpoint) instead of trained again over the recorded files: the caller removes it to
-// train the run again.
+// train the run again. `observer_factory` (optional) makes an observer for a run it trains, with the
+// run's folder.
 class TrainObserver;
+using ObserverFactory = std::function<std::unique_ptr<TrainObserver>(const std::string& run_dir)>;
 bool train_or_resume(const TrainConfig& cfg, const std::string& dir, const std::string& label,
-                     const std::string& git_revision, TrainObserver* observer = nullptr,
+                     const std::string& git_revision, const ObserverFactory& observer_factory = {},
                      std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max());
+
+// a stop request came or `deadline` has passed: no run starts (train_or_resume says so when asked)
+bool no_new_runs(std::chrono::steady_clock::time_point deadline);
 
 // the updates that an unfinished run folder's progress.csv records without a checkpoint.bin to
 // continue them (0 when the run is finished, has its checkpoint, or recorded none)

@@ -82,12 +82,10 @@ double PipelineSession::job_samples(const std::string& name) const { return impl
 bool PipelineSession::run_job(const std::string& name) const {
   Impl& s = *impl_;
   const RunJob& j = s.job(name);
-  std::unique_ptr<TrainObserver> observer;
-  if (s.opt.observer_factory && !finished(j)) observer = s.opt.observer_factory(j.dir);
   const auto deadline = s.opt.stop_after_s > 0 ? s.t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                                             std::chrono::duration<double>(s.opt.stop_after_s))
                                                : std::chrono::steady_clock::time_point::max();
-  const bool reused = train_or_resume(j.cfg, j.dir, j.name, s.opt.git_revision, observer.get(), deadline);
+  const bool reused = train_or_resume(j.cfg, j.dir, j.name, s.opt.git_revision, s.opt.observer_factory, deadline);
   if (reused) std::printf("[%s] reusing the finished run in %s\n", j.name.c_str(), j.dir.c_str());
   return reused;
 }

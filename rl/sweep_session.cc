@@ -154,9 +154,7 @@ bool SweepSession::run_job(const std::string& name) const {
   const Impl& s = *impl_;
   // a run: reused when finished, resumed from its checkpoint, else trained
   const auto run = [&s](const TrainConfig& cfg, const fs::path& dir, const std::string& label) {
-    std::unique_ptr<TrainObserver> observer;
-    if (s.opt.observer_factory && !finished_run(dir)) observer = s.opt.observer_factory(dir.string());
-    return train_or_resume(cfg, dir.string(), label, s.opt.git_revision, observer.get(), s.deadline);
+    return train_or_resume(cfg, dir.string(), label, s.opt.git_revision, s.opt.observer_factory, s.deadline);
   };
   if (name == "phase1") return run(phase1_config(s.preset), s.out / "phase1", "phase1");
   const std::string base = "baseline/seed";
@@ -169,8 +167,7 @@ bool SweepSession::run_job(const std::string& name) const {
   const TrainConfig c2 = phase2_config(s.preset, s.out, *t);
   const TrainConfig ct = trial_transfer_config(s.preset, *t, (p2_dir / "checkpoint.bin").string(), s.opt.target);
   // past the time limit or on a stop request a trial not begun is not started (train_or_resume says so)
-  if (!fs::exists(td) && (stop_requested() || std::chrono::steady_clock::now() >= s.deadline))
-    return run(c2, p2_dir, name + " phase2");
+  if (!fs::exists(td) && no_new_runs(s.deadline)) return run(c2, p2_dir, name + " phase2");
   // one process per trial: another sweep in this folder must not clear it under this one
   fs::create_directories(td);
   DirLock lock;
