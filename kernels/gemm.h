@@ -17,8 +17,9 @@
 // activation).
 //
 // BF16 (GemmArgs::precision): without packed operands, gemm() runs on the fastest unit available
-// (bf16_active_path(): AMX, AVX512-BF16, or the emulation); with packed_a / packed_b (the packed
-// towers) on the emulation, which gives the same bits.
+// (bf16_active_path(): AMX, AVX512-BF16, or the emulation); with packed_a / packed_b on the
+// emulation, which gives the same bits. (On AVX512-BF16 the packed towers and tower_infer keep their
+// operands packed for that unit instead: kernels/bf16_gemm_hw.h.)
 #pragma once
 
 #include <cstddef>

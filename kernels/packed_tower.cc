@@ -4,6 +4,7 @@
 
 #include <algorithm>
 
+#include "kernels/bf16_gemm_hw.h"
 #include "kernels/check.h"
 #include "kernels/gemm.h"
 #include "kernels/tower.h"
@@ -31,6 +32,16 @@ GemmArgs layer_args(const PackedTower::Layer& L, int N, const float* in, int ldi
   return g;
 }
 
+// rows [m0, m1) of layer L's product g (its W as op(A)), on the BF16 unit where L was packed for it
+void layer_rows(const PackedTower::Layer& L, GemmArgs g, int m0, int m1) {
+  if (L.hw) {
+    g.packed_a = nullptr;
+    bf16_hw_gemm_rows(g, L.a_hw.data(), m0, m1);
+  } else {
+    gemm_rows(g, m0, m1);
+  }
+}
+
 void check_job(const char* fn, const PackedJob& j, int N) {
   require_ptr(j.tower, fn, "tower");
   require(j.tower->valid(), fn, "tower is not packed (pack() after every parameter change)");
@@ -50,12 +61,16 @@ void sample_major_columns(const PackedTower::Layer& lay, bool first, const float
   g.K = lay.in;
   g.A = in;
   g.lda = ldin;
-  g.packed_b = lay.bt.data() + static_cast<long>(c0) * lay.in;  // panel c0 / NR starts at c0 * K
   g.bias_cols = lay.bias.data() + c0;
   g.act = lay.act;
   g.precision = lay.precision;
   g.C = h + c0;
   g.ldc = ld;
+  if (lay.hw) {
+    bf16_hw_gemm_packed_b(g, lay.bt_hw.data() + bf16_hw_packed_b_panel(c0, lay.in));
+    return;
+  }
+  g.packed_b = lay.bt.data() + static_cast<long>(c0) * lay.in;  // panel c0 / NR starts at c0 * K
   gemm(g, false);
 }
 
@@ -63,7 +78,11 @@ void sample_major_columns(const PackedTower::Layer& lay, bool first, const float
 void infer_tiled(const PackedTower& t, const float* X, int ldx, int N, float* Y, int ldy, int threads) {
   infer_in_tiles(N, t.num_layers(), t.max_width(), threads, X, ldx, Y, ldy,
                  [&](int l, int n, const float* in, int ldin, float* out, int ldout) {
-                   gemm(layer_args(t.layer(l), n, in, ldin, out, ldout), false);
+                   const PackedTower::Layer& L = t.layer(l);
+                   if (L.hw)
+                     layer_rows(L, layer_args(L, n, in, ldin, out, ldout), 0, L.out);
+                   else
+                     gemm(layer_args(L, n, in, ldin, out, ldout), false);
                  });
 }
 
@@ -136,7 +155,7 @@ void infer_rows(const PackedJob* jobs, int count, int N, int threads) {
           } else {
             GemmArgs g = layer_args(L, N, in, ldin, out, ldout);
             g.trans_b = sm[j] && l > 0;  // the output layer of a sample-major job reads [N][in]
-            gemm_rows(g, (lo - base) * mr, std::min(L.out, (hi - base) * mr));
+            layer_rows(L, g, (lo - base) * mr, std::min(L.out, (hi - base) * mr));
           }
         }
         base += nb;
@@ -151,6 +170,7 @@ void infer_rows(const PackedJob* jobs, int count, int N, int threads) {
 }  // namespace
 
 void PackedTower::pack(const Mlp& net) {
+  const bool hw = net.precision == Precision::kBf16 && bf16_packed_hw();
   layers_.resize(static_cast<std::size_t>(net.num_layers()));
   for (int l = 0; l < net.num_layers(); ++l) {
     const LayerLayout& lay = net.layer(l);
@@ -159,16 +179,25 @@ void PackedTower::pack(const Mlp& net) {
     L.out = lay.out;
     L.act = lay.act;
     L.precision = net.precision;
-    L.a.resize(packed_a_size(lay.out, lay.in));
+    L.hw = hw;
     GemmArgs g;
     g.precision = net.precision;
     g.M = lay.out;
     g.K = lay.in;
     g.A = net.W(l);
     g.lda = lay.in;
-    pack_a_matrix(g, L.a.data(), true);
+    L.a.clear();
+    L.a_hw.clear();
+    if (hw) {
+      L.a_hw.resize(bf16_hw_packed_a_words(lay.out, lay.in));
+      bf16_hw_pack_a(g, L.a_hw.data());
+    } else {
+      L.a.resize(packed_a_size(lay.out, lay.in));
+      pack_a_matrix(g, L.a.data(), true);
+    }
     L.bias.assign(net.b(l), net.b(l) + lay.out);
     L.bt.clear();
+    L.bt_hw.clear();
     if (l + 1 < net.num_layers() && lay.in <= gemm_max_packed_b_k()) {
       GemmArgs gb;  // op(B) = Wᵀ: B = W stored [out][in], read transposed
       gb.trans_b = true;
@@ -177,13 +206,20 @@ void PackedTower::pack(const Mlp& net) {
       gb.K = lay.in;
       gb.B = net.W(l);
       gb.ldb = lay.in;
-      L.bt.resize(packed_b_size(lay.out, lay.in));
-      pack_b_matrix(gb, L.bt.data());
+      if (hw) {
+        L.bt_hw.resize(bf16_hw_packed_b_words(lay.out, lay.in));
+        bf16_hw_pack_b(gb, L.bt_hw.data());
+      } else {
+        L.bt.resize(packed_b_size(lay.out, lay.in));
+        pack_b_matrix(gb, L.bt.data());
+      }
     }
   }
   transposable_ = net.num_layers() > 1;
-  for (int l = 0; l + 1 < net.num_layers(); ++l)
-    transposable_ = transposable_ && !layers_[static_cast<std::size_t>(l)].bt.empty();
+  for (int l = 0; l + 1 < net.num_layers(); ++l) {
+    const Layer& L = layers_[static_cast<std::size_t>(l)];
+    transposable_ = transposable_ && !(L.bt.empty() && L.bt_hw.empty());
+  }
   max_width_ = net.max_width();
   precision_ = net.precision;
   valid_ = true;

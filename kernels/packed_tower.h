@@ -29,12 +29,17 @@
 // in the same K order as feature-major (a·b = b·a exactly), so the result is bit-identical whatever the schedule
 // (tests/kernels/packed_tower_test.cc, SampleMajor*).
 //
+// BF16 towers packed while AVX512-BF16 is the active BF16 path (kernels/bf16.h) run on that unit,
+// from W and Wᵀ packed for it; elsewhere (the emulation, AMX) on the emulation from `a` and `bt`.
+// Both give the same bits; a tower keeps the form of its last pack().
+//
 // packed_infer_group runs several towers on the same N samples in one parallel region, layer by
 // layer in lockstep (one barrier per layer for all of them): the rollout's policy actor, policy
 // critic and instinct actor. Each job's result is the same as its own infer().
 // Twin: tower_infer_plain on the source Mlp (tests/kernels/packed_tower_test.cc).
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "common/aligned.h"
@@ -71,6 +76,10 @@ class PackedTower {
     AlignedVector<float> bias;               // out floats
     AlignedVector<float> bt;                 // Wᵀ as B panels (packed_b_size(out, in)), hidden layers; empty: none
     Precision precision = Precision::kFp32;  // of the packed values (BF16: rounded while packing)
+    // BF16 where AVX512-BF16 was the active path at pack(): W and Wᵀ packed for that unit
+    // (kernels/bf16_gemm_hw.h) instead of `a` and `bt`, which stay empty
+    bool hw = false;
+    AlignedVector<std::uint32_t> a_hw, bt_hw;
   };
   const Layer& layer(int l) const { return layers_[static_cast<std::size_t>(l)]; }
 

@@ -3,7 +3,10 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <cstdint>
+#include <vector>
 
+#include "kernels/bf16_gemm_hw.h"
 #include "kernels/check.h"
 #include "kernels/dense.h"
 #include "kernels/gemm.h"
@@ -83,10 +86,15 @@ void tower_infer(const Mlp& net, const float* X, int ldx, int N, float* Y, int l
   check_io("tower_infer", net, X, ldx, N, Y, ldy);
   const int tiles = (N + kTowerTile - 1) / kTowerTile;
   const int L = net.num_layers();
+  // BF16 on AVX512-BF16: W packed for the unit (kernels/bf16_gemm_hw.h), the same bits
+  const bool hw = net.precision == Precision::kBf16 && bf16_packed_hw();
   // every layer's W packed once for all tiles (the calling thread's buffers)
   thread_local std::vector<AlignedVector<float>> packed;
+  thread_local std::vector<AlignedVector<std::uint32_t>> packed_hw;
   if (packed.size() < static_cast<std::size_t>(L)) packed.resize(static_cast<std::size_t>(L));
+  if (packed_hw.size() < static_cast<std::size_t>(L)) packed_hw.resize(static_cast<std::size_t>(L));
   std::vector<GemmArgs> layer_args(static_cast<std::size_t>(L));
+  std::vector<const std::uint32_t*> layer_hw(static_cast<std::size_t>(L), nullptr);
   for (int l = 0; l < L; ++l) {
     const LayerLayout& lay = net.layer(l);
     GemmArgs& g = layer_args[static_cast<std::size_t>(l)];
@@ -97,6 +105,14 @@ void tower_infer(const Mlp& net, const float* X, int ldx, int N, float* Y, int l
     g.bias = net.b(l);
     g.act = lay.act;
     g.precision = net.precision;
+    if (hw) {
+      AlignedVector<std::uint32_t>& buf = packed_hw[static_cast<std::size_t>(l)];
+      const std::size_t need = bf16_hw_packed_a_words(g.M, g.K);
+      if (buf.size() < need) buf.resize(need);
+      bf16_hw_pack_a(g, buf.data());
+      layer_hw[static_cast<std::size_t>(l)] = buf.data();
+      continue;
+    }
     AlignedVector<float>& buf = packed[static_cast<std::size_t>(l)];
     const std::size_t need = packed_a_size(g.M, g.K);
     if (buf.size() < need) buf.resize(need);
@@ -113,7 +129,10 @@ void tower_infer(const Mlp& net, const float* X, int ldx, int N, float* Y, int l
                    g.ldb = ldin;
                    g.C = out;
                    g.ldc = ldout;
-                   gemm(g, false);
+                   if (hw)
+                     bf16_hw_gemm_rows(g, layer_hw[static_cast<std::size_t>(l)], 0, g.M);
+                   else
+                     gemm(g, false);
                  });
 }
 

@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstring>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "kernels/dense.h"
@@ -352,6 +353,53 @@ TEST(Bf16Tower, InferTrainForwardAndPackedTowerAgreeBitForBit) {
     // (2⁻⁸ relative), so the towers agree to BF16's resolution, not bit for bit
     tower_infer_plain(net, X.data(), N, N, y_plain.data(), N);
     EXPECT_LT(test::max_rel_err(y_inf.data(), y_plain.data(), y_inf.size()), 2e-3) << "N=" << N;
+  }
+}
+
+TEST(Bf16Tower, PackedTowersOnEveryPathAgreeBitForBit) {
+  // a tower packed under each path (AVX512-BF16: W and Wᵀ packed for the unit) and tower_infer on it
+  // against tower_infer on the emulation and the training forward (the active path's GEMM): odd widths (K padded to
+  // pairs, partial blocks of 12 rows and panels of 32 columns), sample-major and feature-major
+  // batches, more than kPackedRowSplitMax samples (tiles), groups, 1-3 threads
+  struct Shape {
+    int in, hidden, out;
+  };
+  for (const Shape sh : {Shape{37, 49, 2}, Shape{94, 64, 3}, Shape{93, 130, 5}}) {
+    const Mlp net = bf16_net(sh.in, sh.hidden, sh.out, 11 + static_cast<std::uint64_t>(sh.hidden));
+    const Mlp other = bf16_net(sh.in, sh.hidden, sh.out, 12 + static_cast<std::uint64_t>(sh.hidden));
+    for (Bf16Path p : available_paths()) {
+      const PathScope scope(p);
+      const PackedTower pt(net), po(other);
+      EXPECT_EQ(pt.layer(0).hw, p == Bf16Path::kAvx512Bf16) << bf16_path_name(p);
+      for (int N : {1, 12, 13, 24, 33, 37, 130, 216, 600}) {
+        SCOPED_TRACE(std::string(bf16_path_name(p)) + " " + std::to_string(sh.in) + "-" + std::to_string(sh.hidden) +
+                     "-" + std::to_string(sh.out) + " N=" + std::to_string(N));
+        const auto X = random_vec(static_cast<std::size_t>(sh.in) * N, 70 + static_cast<std::uint32_t>(N));
+        const std::size_t ny = static_cast<std::size_t>(sh.out) * N;
+        AlignedVector<float> want(ny), want_o(ny), got(ny), got_o(ny);
+        {
+          const PathScope emulated(Bf16Path::kEmulated);
+          tower_infer(net, X.data(), N, N, want.data(), N);
+          tower_infer(other, X.data(), N, N, want_o.data(), N);
+        }
+        TowerActivations acts;
+        tower_forward_train(net, X.data(), N, N, acts);
+        for (int i = 0; i < sh.out; ++i)
+          ASSERT_EQ(std::memcmp(acts.out(2) + static_cast<long>(i) * acts.ld(), want.data() + static_cast<long>(i) * N,
+                                N * sizeof(float)),
+                    0);
+        tower_infer(net, X.data(), N, N, got.data(), N);  // on this path (AVX512-BF16: W packed for the unit)
+        ASSERT_TRUE(bit_equal(got.data(), want.data(), ny)) << "tower_infer";
+        for (int threads : {1, 2, 3}) {
+          pt.infer(X.data(), N, N, got.data(), N, threads);
+          ASSERT_TRUE(bit_equal(got.data(), want.data(), ny)) << "threads " << threads;
+          const PackedJob jobs[2] = {{&pt, X.data(), N, got.data(), N}, {&po, X.data(), N, got_o.data(), N}};
+          packed_infer_group(jobs, 2, N, threads);
+          ASSERT_TRUE(bit_equal(got.data(), want.data(), ny)) << "group, threads " << threads;
+          ASSERT_TRUE(bit_equal(got_o.data(), want_o.data(), ny)) << "group, threads " << threads;
+        }
+      }
+    }
   }
 }
 
