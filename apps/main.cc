@@ -2,6 +2,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
+#include <exception>
 #include <iostream>
 
 #include "git_revision.h"  // generated at build time (cmake/GitRevision.cmake)
@@ -24,6 +25,16 @@ const char* const kExitCodes =
     "stops at once), continue with --resume (sweep: the same command again).";
 
 int exit_code_of(const std::exception& e) {
+  // a job of a pipeline or sweep that failed (rl/job_pool.h): the code of the job's own error
+  if (const auto* job = dynamic_cast<const std::nested_exception*>(&e); job && job->nested_ptr()) {
+    try {
+      job->rethrow_nested();
+    } catch (const std::exception& inner) {
+      return exit_code_of(inner);
+    } catch (...) {
+    }
+    return 1;
+  }
   if (dynamic_cast<const std::invalid_argument*>(&e) || dynamic_cast<const rl::ConfigError*>(&e) ||
       dynamic_cast<const OutputError*>(&e) || dynamic_cast<const rl::CheckpointError*>(&e) ||
       dynamic_cast<const sim::PresetError*>(&e) || dynamic_cast<const sim::LayoutError*>(&e) ||

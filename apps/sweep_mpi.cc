@@ -14,6 +14,7 @@
 #include <utility>
 #include <vector>
 
+#include "apps/commands.h"
 #include "rl/overall_progress.h"
 #include "rl/pipeline.h"
 
@@ -26,15 +27,20 @@ constexpr int kTagReport = 2;  // worker -> rank 0: a report (below)
 // takes no core from a rank that trains (a trial can wait minutes for Phase 1)
 constexpr auto kPoll = std::chrono::milliseconds(5);
 
-// a job's report: "T" trained, "R" reused (finished before this sweep started), "E<error>" failed
+// a job's report: "T" trained, "R" reused (finished before this sweep started), "E<code><error>"
+// failed, with the exit code its error calls for (exit_code_of: 2 bad input, 1 a failure while running)
 struct Report {
   std::string error;  // "" if the job succeeded
+  int code = 1;       // the exit code of `error`
   bool reused = false;
 };
-std::string encode(const Report& r) { return !r.error.empty() ? "E" + r.error : (r.reused ? "R" : "T"); }
+std::string encode(const Report& r) {
+  return !r.error.empty() ? "E" + std::to_string(r.code) + r.error : (r.reused ? "R" : "T");
+}
 Report decode(const std::string& text) {
-  if (text == "T" || text == "R") return {"", text == "R"};
-  return {text.size() > 1 && text[0] == 'E' ? text.substr(1) : "malformed report '" + text + "'", false};
+  if (text == "T" || text == "R") return {"", 1, text == "R"};
+  if (text.size() > 2 && text[0] == 'E' && (text[1] == '1' || text[1] == '2')) return {text.substr(2), text[1] - '0'};
+  return {"malformed report '" + text + "'", 1};
 }
 
 void send_text(const std::string& text, int to, int tag) {
@@ -61,7 +67,7 @@ std::string what_of(const std::exception& e) {
 }
 
 // one line, then every rank stops with `code` (unfinished trials have no marker: a rerun redoes
-// them): 2 for bad input found before any job ran, 1 for a job that failed while running
+// them): exit_code_of the error, 2 for bad input, 1 for a failure while running
 const char* g_command = "sweep";  // the command the messages name
 
 [[noreturn]] void abort_all(const std::string& what, int code = 2) {
@@ -149,7 +155,7 @@ class LocalWorker {
       try {
         report_.reused = session.run_job(name);
       } catch (const std::exception& e) {
-        report_.error = what_of(e);
+        report_ = {what_of(e), exit_code_of(e)};
       }
       done_ = true;
     });
@@ -177,7 +183,7 @@ std::unique_ptr<QueueSession> run_master(const Factory& make, int ranks, bool qu
       std::printf("%s: --mpi runs one job per rank; --jobs %d is not used\n", g_command, jobs_flag);
     session->prepare(std::to_string(ranks) + " ranks x " + std::to_string(session->threads()) + " threads");
   } catch (const std::exception& e) {
-    abort_all(what_of(e));  // nothing was started; a refused DIR is untouched
+    abort_all(what_of(e), exit_code_of(e));  // nothing was started; a refused DIR is untouched
   }
   const std::vector<std::pair<std::string, std::vector<int>>> jobs = session->jobs();
   std::vector<int> state(jobs.size(), 0);                         // 0 waiting, 1 running, 2 done
@@ -207,7 +213,7 @@ std::unique_ptr<QueueSession> run_master(const Factory& make, int ranks, bool qu
         session->on_failure();  // the sweep's table: the trials finished so far
         abort_all(
             std::string(g_command) + " run " + name + " failed on rank " + std::to_string(rank) + ": " + report.error,
-            1);
+            report.code);
       }
       state[static_cast<std::size_t>(j)] = 2;
       ++finished;
@@ -219,7 +225,7 @@ std::unique_ptr<QueueSession> run_master(const Factory& make, int ranks, bool qu
         std::fflush(stdout);
       }
     } catch (const std::exception& e) {
-      abort_all(what_of(e));
+      abort_all(what_of(e), exit_code_of(e));
     }
   };
 
@@ -254,7 +260,7 @@ std::unique_ptr<QueueSession> run_master(const Factory& make, int ranks, bool qu
   try {
     session->finish();
   } catch (const std::exception& e) {
-    abort_all(what_of(e), 1);
+    abort_all(what_of(e), exit_code_of(e));
   }
   return session;
 }
@@ -271,7 +277,7 @@ void run_worker(const Factory& make) {
       if (!session) session = make();
       report.reused = session->run_job(name);
     } catch (const std::exception& e) {
-      report.error = what_of(e);
+      report = {what_of(e), exit_code_of(e)};
     }
     send_text(encode(report), 0, kTagReport);
   }

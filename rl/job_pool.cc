@@ -43,13 +43,13 @@ void run_job_pool(std::vector<PoolJob>& jobs, int workers, const std::string& wh
       }
       try {
         jobs[pick].run();
-      } catch (const std::exception& e) {
-        jobs[pick].error = e.what();
+      } catch (...) {
+        jobs[pick].error = std::current_exception();
       }
       {
         std::lock_guard<std::mutex> lock(mu);
         state[pick] = 2;
-        if (!jobs[pick].error.empty()) failed = true;
+        if (jobs[pick].error) failed = true;
       }
       cv.notify_all();
     }
@@ -57,8 +57,18 @@ void run_job_pool(std::vector<PoolJob>& jobs, int workers, const std::string& wh
   std::vector<std::thread> pool;
   for (int w = 0; w < workers; ++w) pool.emplace_back(worker);
   for (auto& t : pool) t.join();
-  for (const PoolJob& j : jobs)
-    if (!j.error.empty()) throw std::runtime_error(what + " " + j.name + " failed: " + j.error);
+  for (const PoolJob& j : jobs) {
+    if (!j.error) continue;
+    const std::string failed_job = what + " " + j.name + " failed: ";
+    try {
+      std::rethrow_exception(j.error);
+    } catch (const std::exception& e) {
+      const std::string w = e.what();
+      std::throw_with_nested(std::runtime_error(failed_job + (w.empty() ? "unknown error" : w)));
+    } catch (...) {
+      std::throw_with_nested(std::runtime_error(failed_job + "unknown error"));
+    }
+  }
 }
 
 bool no_new_runs(std::chrono::steady_clock::time_point deadline) {

@@ -1,10 +1,12 @@
 // Independent training runs on a few worker threads (the pipeline's stages and runs, a sweep's
 // trials): each job starts once the jobs it depends on are done, the ready job of highest priority
 // first (in list order among equals); after the first failure no new job starts, and the failure is
-// rethrown naming the job.
+// rethrown naming the job, with the job's own exception nested in it (std::nested_exception), so that
+// a caller can tell bad input from a failure while running.
 #pragma once
 
 #include <chrono>
+#include <exception>
 #include <functional>
 #include <memory>
 #include <string>
@@ -18,11 +20,12 @@ struct PoolJob {
   std::string name;
   std::vector<int> deps;  // indices of jobs that must finish first
   std::function<void()> run;
-  std::string error;  // filled when run() threw
-  int priority = 0;   // e.g. a run to resume before those not started
+  std::exception_ptr error;  // set when run() threw
+  int priority = 0;          // e.g. a run to resume before those not started
 };
 
-// `what` starts the error message: "<what> <name> failed: <error>"
+// `what` starts the error message: "<what> <name> failed: <error>"; it is a std::runtime_error with
+// the job's exception nested
 void run_job_pool(std::vector<PoolJob>& jobs, int workers, const std::string& what);
 
 // A run folder is reused when finished (final_eval.json), resumed from its checkpoint when

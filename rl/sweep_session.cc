@@ -274,7 +274,8 @@ SweepReport run_sweep(const SweepOptions& opt) {
     std::vector<int> deps;
     if (j.after_phase1 && phase1 >= 0) deps.push_back(phase1);
     const int index = static_cast<int>(pool.size());
-    pool.push_back({j.name, deps,
+    pool.push_back({j.name,
+                    deps,
                     [&session, &progress, &opt, t0, index, name = j.name] {
                       const bool reused = session.run_job(name);
                       if (!session.job_finished(name)) return;  // stopped (it said so)
@@ -285,7 +286,7 @@ SweepReport run_sweep(const SweepOptions& opt) {
                       if (!opt.quiet) std::printf("[sweep] %s\n", line.c_str());
                       std::fflush(stdout);
                     },
-                    ""});
+                    {}});
   }
   try {
     run_job_pool(pool, workers, "sweep run");

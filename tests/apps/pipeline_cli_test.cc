@@ -266,14 +266,19 @@ TEST_F(PipelineCli, StagesMissingStageFailedRunEvalAndConfigs) {
   EXPECT_EQ(j["returns"].size(), 2u);
   EXPECT_TRUE(j["return"].contains("median"));
   expect_error(run("eval --checkpoint " + path("p/phase1/best.bin") + " --task circle"), 2, "circle");
-  // a run that fails while running (its Phase-1 policy file is corrupt): exit 1, one line
+  // a run whose input is bad (its Phase-1 policy file is corrupt): exit 2, one line naming the file
   fs::copy_file(path("p/phase1/best.bin"), path("best.bin.good"));
   {
     std::fstream f(path("p/phase1/best.bin"), std::ios::in | std::ios::out | std::ios::binary);
     f.seekp(40);
     f.put('\x7f');
   }
-  expect_error(run(base + " --only phase2"), 1, "checksum mismatch");
+  expect_error(run(base + " --only phase2"), 2, "run phase2 failed: " + path("p/phase1/best.bin"));
+  EXPECT_NE(run(base + " --only phase2").err.find("checksum mismatch"), std::string::npos);
+  // a run that fails while running (Adam's learning rate 10 makes Phase 1 diverge): exit 1, one line
+  expect_error(run("pipeline --preset " + path("micro.toml") + " --out " + path("diverged") +
+                   " --no-plots --only phase1 --set phase1.updates=20 --set phase1.ppo.lr=10"),
+               1, "run phase1 failed: update ");
   fs::copy_file(path("best.bin.good"), path("p/phase1/best.bin"), fs::copy_options::overwrite_existing);
   r = run(base + " --only phase2,transfer");
   ASSERT_EQ(r.code, 0) << r.err;

@@ -202,7 +202,7 @@ TEST_F(SweepCli, MpiFailedJobStopsEveryRank) {
   fs::remove_all(d / "baseline" / "seed1");
   std::ofstream(d / "baseline" / "seed1") << "not a run folder";
   const Result r = mpi(2, kSweep + " --mpi --out " + d.string());
-  EXPECT_EQ(r.code, 1) << r.err;  // a failure while running
+  EXPECT_EQ(r.code, 2) << r.err;  // rank 1's error is bad input (a file where its run folder goes)
   EXPECT_EQ(count_lines(r.err), 1) << r.err;
   EXPECT_NE(r.err.find("ir2l sweep: sweep run baseline/seed1 failed on rank 1: "), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("not a run folder"), std::string::npos) << r.err;

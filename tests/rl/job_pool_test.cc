@@ -1,9 +1,11 @@
 // The job pool's order: a job starts once its dependencies are done, the ready job of highest
-// priority first, list order among equals; a failure is rethrown naming the job.
+// priority first, list order among equals; a failure is rethrown naming the job, with the job's own
+// exception nested in it.
 #include "rl/job_pool.h"
 
 #include <gtest/gtest.h>
 
+#include <exception>
 #include <mutex>
 #include <stdexcept>
 #include <string>
@@ -50,13 +52,38 @@ TEST(JobPool, AFailureIsRethrownNamingTheJobAndStopsNewOnes) {
   std::vector<std::string> log;
   std::mutex mu;
   std::vector<PoolJob> jobs = jobs_logging(log, mu, {0, 0}, {{}, {}});
-  jobs[0].run = [] { throw std::runtime_error("boom"); };
+  jobs[0].run = [] { throw std::invalid_argument("boom"); };
   try {
     run_job_pool(jobs, 1, "run");
     FAIL() << "no error";
   } catch (const std::runtime_error& e) {
     EXPECT_STREQ(e.what(), "run a failed: boom");
+    // the job's own error, as it was thrown: a caller tells bad input from a failure while running
+    try {
+      std::rethrow_if_nested(e);
+      ADD_FAILURE() << "nothing nested";
+    } catch (const std::invalid_argument& inner) {
+      EXPECT_STREQ(inner.what(), "boom");
+    }
   }
+  EXPECT_TRUE(log.empty());
+}
+
+TEST(JobPool, AFailureWithoutAMessageStillStopsThePool) {
+  std::vector<std::string> log;
+  std::mutex mu;
+  std::vector<PoolJob> jobs = jobs_logging(log, mu, {0, 0}, {{}, {}});
+  jobs[0].run = [] { throw std::runtime_error(""); };
+  try {
+    run_job_pool(jobs, 1, "run");
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "run a failed: unknown error");
+  }
+  EXPECT_TRUE(log.empty());
+  jobs[0].run = [] { throw 7; };  // not a std::exception
+  jobs[0].error = nullptr;
+  EXPECT_THROW(run_job_pool(jobs, 1, "run"), std::runtime_error);
   EXPECT_TRUE(log.empty());
 }
 
