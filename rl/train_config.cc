@@ -59,8 +59,16 @@ void set_number(ConfigKey& k, double v, bool is_integer, const std::string& wher
           if constexpr (!std::is_same_v<T, float>)
             if (!is_integer) throw ConfigError(name + ": expected an integer");
           if (!std::isfinite(v)) throw ConfigError(name + ": value must be finite");
-          if (v < k.min || v > k.max) {
+          bool out = v < k.min || v > k.max;
+          // a float key against its bounds as floats: a bound that no float holds exactly (1e-20) is
+          // then the float nearest it, which config.toml writes back as 9.99999968e-21
+          if constexpr (std::is_same_v<T, float>)
+            if (out && std::abs(v) <= std::numeric_limits<float>::max())
+              out = static_cast<float>(v) < static_cast<float>(k.min) ||
+                    static_cast<float>(v) > static_cast<float>(k.max);
+          if (out) {
             std::ostringstream s;
+            s.precision(10);  // bounds such as 1048576 whole, not 1.04858e+06
             s << name << ": value " << v << " out of range [" << k.min << ", " << k.max << "]";
             throw ConfigError(s.str());
           }
@@ -267,7 +275,7 @@ void validate(TrainConfig& c) {
       if (v < k.min || v > k.max) set_number(k, v, true, "");
     } else if (std::holds_alternative<float*>(k.value)) {
       const double v = *std::get<float*>(k.value);
-      if (!std::isfinite(v) || v < k.min || v > k.max) set_number(k, v, false, "");
+      if (!std::isfinite(v) || v < k.min || v > k.max) set_number(k, v, false, "");  // it compares as floats
     }
   }
   // the reward form's name -> the enum the reward function reads

@@ -49,7 +49,9 @@ TEST(BadInput, UnknownKeysAndWrongTypesAreNamed) {
 TEST(BadInput, OutOfRangeValuesAreNamed) {
   TrainConfig c;
   EXPECT_NE(error_of<ConfigError>([&] { apply_setting(c, "ppo.lr=-0.001"); }).find("'ppo.lr'"), std::string::npos);
-  EXPECT_NE(error_of<ConfigError>([&] { apply_setting(c, "worlds=0"); }).find("'worlds'"), std::string::npos);
+  EXPECT_NE(
+      error_of<ConfigError>([&] { apply_setting(c, "worlds=0"); }).find("'worlds': value 0 out of range [1, 1048576]"),
+      std::string::npos);
   EXPECT_NE(error_of<ConfigError>([&] {
               apply_setting(c, "instinct.hazard_punishment=-1");
             }).find("'instinct.hazard_punishment'"),
@@ -58,6 +60,13 @@ TEST(BadInput, OutOfRangeValuesAreNamed) {
             std::string::npos);
   c.worlds = 0;  // set in code: caught by validate
   EXPECT_NE(error_of<ConfigError>([&] { validate(c); }).find("'worlds'"), std::string::npos);
+  // a float key at a bound that no float holds exactly: the float nearest it is accepted, below it not
+  TrainConfig e;
+  apply_setting(e, "ppo.adam_eps=1e-20");
+  EXPECT_NO_THROW(validate(e));
+  EXPECT_NO_THROW(apply_setting(e, "ppo.adam_eps=9.99999968e-21"));  // as config.toml writes it back
+  EXPECT_NE(error_of<ConfigError>([&] { apply_setting(e, "ppo.adam_eps=9e-21"); }).find("'ppo.adam_eps'"),
+            std::string::npos);
   TrainConfig d;
   d.phase = "instinct";
   EXPECT_NE(error_of<ConfigError>([&] { validate(d); }).find("'policy_checkpoint'"), std::string::npos);
