@@ -1,7 +1,7 @@
 // ir2l sweep (rl/sweep.h) with the sweep-smoke preset: the table's contents against the trials' run
-// folders, resume after a simulated kill, trials stopped on request part-way and continued (and a
-// trial another process holds), sharding + merge, jobs run by another SweepSession (the MPI work
-// queue's contract), and bad input.
+// folders, resume after a simulated kill, trials stopped on request part-way and continued in a
+// moved folder (and a trial another process holds), sharding + merge, jobs run by another
+// SweepSession (the MPI work queue's contract), and bad input.
 #include "rl/sweep.h"
 
 #include <gtest/gtest.h>
@@ -218,14 +218,19 @@ TEST_F(Sweep, StoppedTrialsContinueFromTheirCheckpointsToThePlainTable) {
   EXPECT_TRUE(fs::exists(t2 / "transfer" / "checkpoint.bin"));
   EXPECT_FALSE(fs::exists(t2 / "trial.json"));
   clear_stop_request();
+  // the folder moved elsewhere (another disk or machine) before it goes on: the stopped transfer's
+  // config names its Phase-2 checkpoint by the old path, which is gone
+  const std::string moved = test::temp_dir("sweep_stopped_moved");
+  fs::rename(dir, moved);
+  o.out_dir = moved;
   o.observer_factory = nullptr;
   r = run_sweep(o);
   EXPECT_FALSE(r.stopped);
   EXPECT_EQ(r.trials_run, 2);
   EXPECT_EQ(r.trials_skipped, 2);
   // every run a pure function of its config, resumed bit for bit
-  EXPECT_EQ(without_wall(slurp(fs::path(dir) / "sweep.csv")), without_wall(slurp(fs::path(*plain_) / "sweep.csv")));
-  fs::remove_all(dir);
+  EXPECT_EQ(without_wall(slurp(fs::path(moved) / "sweep.csv")), without_wall(slurp(fs::path(*plain_) / "sweep.csv")));
+  fs::remove_all(moved);
 }
 
 TEST_F(Sweep, ShardsMergeIntoThePlainTable) {
