@@ -54,7 +54,9 @@ def parse_windows(text):
 def default_windows(updates, block):
     windows = [(1, min(10, updates))]
     for lo in range(1, updates + 1, block):
-        windows.append((lo, min(lo + block - 1, updates)))
+        window = (lo, min(lo + block - 1, updates))
+        if window not in windows:  # a run of 10 updates or fewer: 1-10 and 1-50 are the same rows
+            windows.append(window)
     return windows
 
 
