@@ -54,33 +54,45 @@ inline LidarLane lidar_lane(float ex, float ey, float range, float inv_range) {
   return {k, (closeness > 0 ? closeness : 0.0f) * inv_range, (angle - static_cast<float>(k) * kWidth) * kInvWidth};
 }
 
-// lidar of one target per lane, accumulated into scratch bins
-inline void lidar_target(Scratch& scr, float range, bool alias) {
+// per lane of a block: the target's bin k and what it writes into k (s0) and, aliased, into k + 1
+// (s1) and k - 1 (s2)
+struct LidarLanes {
+  int32_t k[B];
+  float s0[B], s1[B], s2[B];
+};
+
+inline void lidar_lanes(const Scratch& scr, float range, bool alias, LidarLanes& out) {
   const float* __restrict ex_in = scr.ex;
   const float* __restrict ey_in = scr.ey;
   const float inv_range = 1.0f / range;
   const float alias_gain = alias ? 1.0f : 0.0f;
-  int32_t k0[B], k1[B], k2[B];
-  float s0[B], s1[B], s2[B];
 #pragma omp simd
   for (int i = 0; i < B; ++i) {
     const LidarLane l = lidar_lane(ex_in[i], ey_in[i], range, inv_range);
-    const int32_t k = l.k;
-    const float v = l.v, a = l.a;
-    k0[i] = k;
-    k1[i] = (k + 1) & (kLidarBins - 1);
-    k2[i] = (k + kLidarBins - 1) & (kLidarBins - 1);
-    s0[i] = v;
-    s1[i] = alias_gain * a * v;
-    s2[i] = alias_gain * (1.0f - a) * v;
+    out.k[i] = l.k;
+    out.s0[i] = l.v;
+    out.s1[i] = alias_gain * l.a * l.v;
+    out.s2[i] = alias_gain * (1.0f - l.a) * l.v;
+  }
+}
+
+// lidar of one target per lane, accumulated into scratch bins
+inline void lidar_target(Scratch& scr, float range, bool alias) {
+  LidarLanes l;
+  lidar_lanes(scr, range, alias, l);
+  int32_t k1[B], k2[B];
+#pragma omp simd
+  for (int i = 0; i < B; ++i) {
+    k1[i] = (l.k[i] + 1) & (kLidarBins - 1);
+    k2[i] = (l.k[i] + kLidarBins - 1) & (kLidarBins - 1);
   }
   for (int b = 0; b < kLidarBins; ++b) {
     float* __restrict out = scr.bins[b];
 #pragma omp simd
     for (int i = 0; i < B; ++i) {
-      float v = k0[i] == b ? s0[i] : 0.0f;
-      v = k1[i] == b ? s1[i] : v;
-      v = k2[i] == b ? s2[i] : v;
+      float v = l.k[i] == b ? l.s0[i] : 0.0f;
+      v = k1[i] == b ? l.s1[i] : v;
+      v = k2[i] == b ? l.s2[i] : v;
       out[i] = out[i] > v ? out[i] : v;
     }
   }
@@ -96,28 +108,16 @@ inline void sparse_lidar_target(const Scratch& scr, float (&world_bins)[B][kLida
   for (int i = 0; i < B; ++i)
     in_range |= static_cast<uint32_t>(ex_in[i] * ex_in[i] + ey_in[i] * ey_in[i] < range2) << i;
   if (!in_range) return;
-  const float inv_range = 1.0f / range;
-  const float alias_gain = alias ? 1.0f : 0.0f;
-  int32_t k0[B];
-  float s0[B], s1[B], s2[B];
-#pragma omp simd
-  for (int i = 0; i < B; ++i) {
-    const LidarLane l = lidar_lane(ex_in[i], ey_in[i], range, inv_range);
-    const int32_t k = l.k;
-    const float v = l.v, a = l.a;
-    k0[i] = k;
-    s0[i] = v;
-    s1[i] = alias_gain * a * v;
-    s2[i] = alias_gain * (1.0f - a) * v;
-  }
+  LidarLanes l;
+  lidar_lanes(scr, range, alias, l);
   while (in_range) {
     const int i = __builtin_ctz(in_range);
     in_range &= in_range - 1;
     float* bins = world_bins[i];
-    const int k = k0[i], up = (k + 1) & (kLidarBins - 1), down = (k + kLidarBins - 1) & (kLidarBins - 1);
-    bins[k] = bins[k] > s0[i] ? bins[k] : s0[i];
-    bins[up] = bins[up] > s1[i] ? bins[up] : s1[i];
-    bins[down] = bins[down] > s2[i] ? bins[down] : s2[i];
+    const int k = l.k[i], up = (k + 1) & (kLidarBins - 1), down = (k + kLidarBins - 1) & (kLidarBins - 1);
+    bins[k] = bins[k] > l.s0[i] ? bins[k] : l.s0[i];
+    bins[up] = bins[up] > l.s1[i] ? bins[up] : l.s1[i];
+    bins[down] = bins[down] > l.s2[i] ? bins[down] : l.s2[i];
   }
 }
 
