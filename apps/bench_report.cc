@@ -103,6 +103,8 @@ void render_text(const BenchReport& r) {
               m["cpu"].get<std::string>().c_str(), m["threads"].get<int>(), m["fma_peak_gflops"].get<double>(),
               m["memory_bandwidth_gbytes_per_s"].get<double>(), r.meta["load_average_start"].get<double>(),
               r.meta["load_average_end"].get<double>());
+  if (r.meta.contains("warnings"))
+    for (const json& w : r.meta["warnings"]) std::printf("warning: %s\n", w.get<std::string>().c_str());
   std::printf("%-44s %14s %14s %8s %12s\n", "figure", "fast", "plain twin", "ratio", "of limit");
   const std::vector<const Figure*> figures = r.ordered();
   for (const FigureGroup g :

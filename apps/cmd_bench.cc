@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -88,7 +89,14 @@ void run_bench(const BenchArgs& a) {
                        {"threads", a.threads},
                        {"fma_peak_gflops", peak.gflops},
                        {"fma_peak_gflops_per_thread", peak.gflops_per_thread},
-                       {"memory_bandwidth_gbytes_per_s", bw.gbytes_per_s}};
+                       {"memory_bandwidth_gbytes_per_s", bw.gbytes_per_s},
+                       {"fma_peak_gflops_range", {peak.lowest_gflops, peak.highest_gflops}},
+                       {"memory_bandwidth_gbytes_per_s_range", {bw.lowest_gbytes_per_s, bw.highest_gbytes_per_s}}};
+  report["warnings"] = json::array();
+  for (const std::string& w :
+       {kernels::probe_disagreement("FMA peak", peak.lowest_gflops, peak.highest_gflops, "GFLOP/s"),
+        kernels::probe_disagreement("memory bandwidth", bw.lowest_gbytes_per_s, bw.highest_gbytes_per_s, "GB/s")})
+    if (!w.empty()) report["warnings"].push_back(w);
   report["workload"] = {{"env_worlds", a.worlds},
                         {"env_steps_per_repeat", a.env_steps},
                         {"inference_batch", a.batch},
@@ -189,6 +197,9 @@ void run_bench(const BenchArgs& a) {
   }
   report["load_average_end"] = load_average();
   bench_progress("done\n");
+  if (a.json_out)  // the table prints them under its machine line
+    for (const json& w : report["warnings"])
+      std::fprintf(stderr, "ir2l bench: warning: %s\n", w.get<std::string>().c_str());
 
   if (!a.csv.empty()) {
     AtomicFile file(a.csv, true);

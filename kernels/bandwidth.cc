@@ -34,7 +34,10 @@ BandwidthResult measure_memory_bandwidth(int threads, double array_mib, int repe
   BandwidthResult out;
   out.threads = threads;
   out.array_mib = array_mib;
-  out.gbytes_per_s = 3.0 * static_cast<double>(n) * sizeof(float) / median / 1e9;
+  const double bytes = 3.0 * static_cast<double>(n) * sizeof(float);
+  out.gbytes_per_s = bytes / median / 1e9;
+  out.lowest_gbytes_per_s = bytes / seconds.back() / 1e9;
+  out.highest_gbytes_per_s = bytes / seconds.front() / 1e9;
   return out;
 }
 

@@ -7,8 +7,9 @@ namespace ir2l::kernels {
 
 struct BandwidthResult {
   int threads = 0;
-  double gbytes_per_s = 0;
+  double gbytes_per_s = 0;  // the median of the repeats
   double array_mib = 0;
+  double lowest_gbytes_per_s = 0, highest_gbytes_per_s = 0;  // the slowest and the fastest repeat
 };
 
 BandwidthResult measure_memory_bandwidth(int threads, double array_mib = 256, int repeats = 5);

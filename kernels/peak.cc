@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <ctime>
 #include <vector>
 
@@ -79,11 +80,13 @@ PeakResult measure_fma_peak_cpu(double seconds, int repeats) {
   p.threads = 1;
   p.gflops = g[g.size() / 2];
   p.gflops_per_thread = p.gflops;
+  p.lowest_gflops = g.front();
+  p.highest_gflops = g.back();
   return p;
 }
 
-double calibrated_median(const std::function<double(long)>& run, long start_iters, double seconds, int repeats) {
-  require_positive(repeats, "calibrated_median", "repeats");
+ProbeRange calibrated_probe(const std::function<double(long)>& run, long start_iters, double seconds, int repeats) {
+  require_positive(repeats, "calibrated_probe", "repeats");
   long iters = std::max(1L, start_iters);
   for (;;) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -98,7 +101,22 @@ double calibrated_median(const std::function<double(long)>& run, long start_iter
   std::vector<double> g;
   for (int r = 0; r < repeats; ++r) g.push_back(run(iters));
   std::sort(g.begin(), g.end());
-  return g[g.size() / 2];
+  return {g[g.size() / 2], g.front(), g.back()};
+}
+
+double calibrated_median(const std::function<double(long)>& run, long start_iters, double seconds, int repeats) {
+  return calibrated_probe(run, start_iters, seconds, repeats).median;
+}
+
+std::string probe_disagreement(const std::string& limit, double lowest, double highest, const std::string& unit,
+                               double tolerance) {
+  if (!(lowest > 0) || highest <= lowest * (1.0 + tolerance)) return "";
+  char b[320];
+  std::snprintf(b, sizeof b,
+                "the %s's repeats range %.4g-%.4g %s (the fastest %.2fx the slowest): the cores were shared or "
+                "their clock changed while it was measured, so fractions of it are uncertain by as much",
+                limit.c_str(), lowest, highest, unit.c_str(), highest / lowest);
+  return b;
 }
 
 PeakResult measure_fma_peak(int threads, double seconds, int repeats) {
@@ -106,8 +124,12 @@ PeakResult measure_fma_peak(int threads, double seconds, int repeats) {
   require_positive(repeats, "measure_fma_peak", "repeats");
   PeakResult p;
   p.threads = threads;
-  p.gflops = calibrated_median([&](long iters) { return run_once(threads, iters); }, 1 << 20, seconds, repeats);
+  const ProbeRange r =
+      calibrated_probe([&](long iters) { return run_once(threads, iters); }, 1 << 20, seconds, repeats);
+  p.gflops = r.median;
   p.gflops_per_thread = p.gflops / threads;
+  p.lowest_gflops = r.lowest;
+  p.highest_gflops = r.highest;
   return p;
 }
 

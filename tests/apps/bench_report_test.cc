@@ -45,9 +45,17 @@ TEST_F(BenchReport, JsonAndCsvKeepTheirLayout) {
   using Keys = std::set<std::string>;
   EXPECT_EQ(keys(j), (Keys{"bf16", "dense_512x512_tanh_samples_per_s", "env_steps_per_s", "hdf5_logging",
                            "inference_samples_per_s", "load_average_end", "load_average_start", "machine",
-                           "ppo_update_sample_epochs_per_s", "training_samples_per_s", "workload"}));
-  EXPECT_EQ(keys(j["machine"]), (Keys{"cpu", "fma_peak_gflops", "fma_peak_gflops_per_thread", "hardware_threads",
-                                      "memory_bandwidth_gbytes_per_s", "threads"}));
+                           "ppo_update_sample_epochs_per_s", "training_samples_per_s", "warnings", "workload"}));
+  EXPECT_EQ(keys(j["machine"]),
+            (Keys{"cpu", "fma_peak_gflops", "fma_peak_gflops_per_thread", "fma_peak_gflops_range", "hardware_threads",
+                  "memory_bandwidth_gbytes_per_s", "memory_bandwidth_gbytes_per_s_range", "threads"}));
+  for (const char* k : {"fma_peak_gflops", "memory_bandwidth_gbytes_per_s"}) {  // slowest <= median <= fastest
+    const json& range = j["machine"][std::string(k) + "_range"];
+    ASSERT_EQ(range.size(), 2u) << k;
+    EXPECT_LE(range[0].get<double>(), j["machine"][k].get<double>()) << k;
+    EXPECT_LE(j["machine"][k].get<double>(), range[1].get<double>()) << k;
+  }
+  EXPECT_TRUE(j["warnings"].is_array());
   EXPECT_EQ(keys(j["workload"]), (Keys{"env_steps_per_repeat", "env_worlds", "inference_batch", "inference_towers",
                                        "ppo_minibatch", "ppo_update", "repeats"}));
   EXPECT_EQ(keys(j["env_steps_per_s"]), (Keys{"buttons", "goal", "push"}));
@@ -141,8 +149,10 @@ TEST_F(BenchReport, TextTableKeepsItsLines) {
   // each line up to its first double blank or " (" (the numbers after it vary in width)
   std::vector<std::string> labels;
   std::stringstream ss(out);
-  for (std::string line; std::getline(ss, line);)
+  for (std::string line; std::getline(ss, line);) {
+    if (line.rfind("warning: ", 0) == 0) continue;  // a limit's probes disagreed on a loaded machine
     labels.push_back(line.rfind('(', 0) == 0 ? "(" : line.substr(0, std::min(line.find("  "), line.find(" ("))));
+  }
   const std::vector<std::string> expected = {"machine: ",  // then the CPU's name: not compared
                                              "figure",
                                              "env steps/s, buttons",
