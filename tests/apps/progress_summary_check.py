@@ -65,7 +65,7 @@ def main():
         check([(x["first"], x["last"]) for x in d["windows"]] == [(1, 10), (1, 13)], f"default {d['windows']}")
         short = ps.summarize(random)  # 5 updates: 1-10 and 1-50 are both 1-5, one window
         check([(x["first"], x["last"]) for x in short["windows"]] == [(1, 5)], f"short run {short['windows']}")
-        check(ps.summarize(random)["windows"][0]["mean m"] is None, "a run without an instinct has a mean m")
+        check(short["windows"][0]["mean m"] is None, "a run without an instinct has a mean m")
         check("goal events / update" not in w[0], f"a run without the goal column has goals: {w[0]}")
         check(ps.run_dirs(os.path.join(tmp, "p")) == [ir2l, random], "the run folders of a pipeline folder")
 
